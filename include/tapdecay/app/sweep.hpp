@@ -1,0 +1,78 @@
+// Sweeps: every point of the case's [sweep.vary] product, each run sweep.ensemble times, in parallel;
+// one results table (HDF5 and CSV); points already done are read back, not rerun; a failing point is
+// reported and does not stop the others. When scene.n_particles is swept, Eq. 5 is fitted per data set.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "tapdecay/app/run.hpp"
+#include "tapdecay/core/case.hpp"
+
+namespace tapdecay::app {
+
+struct SweepOptions {
+  int jobs = 0;        // 0: the case's sweep.jobs, then all cores
+  bool quiet = false;  // no line per run
+  bool force = false;  // rerun points already done
+};
+
+struct SweepRunRow {
+  std::size_t point = 0, member = 0;
+  std::vector<core::Value> swept;  // the point's value of each axis
+  std::filesystem::path file;      // relative to the sweep folder
+  RunRecord record;
+  bool reused = false;
+};
+
+struct SweepPointRow {
+  std::size_t point = 0, set = 0;
+  std::vector<core::Value> swept;
+  int n_members = 0, n_at_rest = 0;
+  double n_particles = 0, restitution = 0, amplitude_over_d = 0, frequency = 0, diameter = 0,
+         gravity = 0, threshold = 0, v_peak = 0;
+  double tau_r_mean = 0, tau_r_std = 0, tau_r_sem = 0;
+  double launch_velocity_mean = 0, launch_velocity_std = 0, e_max_over_e0_mean = 0;
+  double theory_alpha = 0, theory_gamma = 0, theory_tau_r = 0, theory_tau_r_printed = 0;
+  double theory_alpha_launch = 0, theory_gamma_launch = 0, theory_tau_r_launch = 0;
+};
+
+struct SweepFitRow {
+  std::size_t set = 0;
+  std::string label;
+  double restitution = 0, amplitude_over_d = 0;
+  double alpha = 0, alpha_err = 0, beta = 0, beta_err = 0, gamma = 0, gamma_err = 0;
+  double reduced_chi2 = 0;
+  int n_points = 0;
+  bool converged = false;
+};
+
+struct SweepFits {
+  std::vector<SweepFitRow> sets;
+  double beta_mean = 0, beta_sem = 0, beta_joint = 0, beta_joint_err = 0;
+  bool valid = false;
+};
+
+struct SweepResult {
+  std::filesystem::path folder;
+  std::vector<std::string> keys;
+  std::vector<SweepRunRow> runs;
+  std::vector<SweepPointRow> points;
+  SweepFits fits;
+  std::size_t ran = 0, reused = 0, failed = 0;
+  double wall_time_s = 0;
+};
+
+// The folder of a sweep: output.directory/output.name.
+std::filesystem::path sweep_folder(const core::Case& c);
+
+SweepResult run_sweep(const core::Case& c, const SweepOptions& options);
+
+// Aggregation and fits from run rows (also used on tables read back).
+std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys,
+                                            const std::vector<SweepRunRow>& runs);
+SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<SweepPointRow>& points);
+std::string format_fits(const SweepFits& fits);
+
+}  // namespace tapdecay::app

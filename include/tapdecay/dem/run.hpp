@@ -1,0 +1,35 @@
+// Building and running a DEM case: the case loader picks one scene instantiation from a short explicit
+// list (std::variant + std::visit), so that no virtual call happens per contact.
+#pragma once
+
+#include <variant>
+
+#include "tapdecay/core/case.hpp"
+#include "tapdecay/dem/column1d.hpp"
+#include "tapdecay/dem/engine.hpp"
+
+namespace tapdecay::dem {
+
+// The physical parameters of a DEM case, resolved from the case file (SI units).
+struct DemParameters {
+  int n_particles;
+  double diameter, density, mass, gravity;
+  double restitution, wall_restitution, contact_time;
+  double frequency, amplitude;  // amplitude in m, shift applied
+  double dt;
+  Protocol protocol;
+  LinearSpringDashpot law;
+  std::string waveform;
+  bool allow_unstable;
+};
+
+// Reads and cross-checks the parameters (dt against the stability limit). Throws InputError.
+DemParameters dem_parameters(const core::Case& c);
+
+using Scene = std::variant<Column1D>;
+Scene make_scene(const DemParameters& p);
+
+// Runs relaxation and tap of the case's scene.
+TapResult run_dem(const DemParameters& p, Observer* observer = nullptr);
+
+}  // namespace tapdecay::dem

@@ -1,0 +1,294 @@
+#include "tapdecay/app/run.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "tapdecay/core/error.hpp"
+#include "tapdecay/io/hdf5.hpp"
+#include "tapdecay/theory/theory.hpp"
+#include "tapdecay/version.hpp"
+
+namespace tapdecay::app {
+namespace {
+
+std::string utc_now() {
+  const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+// Streams the samples of a run into chunked datasets of /series (and /trajectories) while it runs.
+class SeriesWriter final : public dem::Observer {
+ public:
+  SeriesWriter(io::File& f, int n, bool trajectories, dem::Observer* forward)
+      : series_(f.create_group("series")),
+        time_(series_, "time"), energy_(series_, "energy"), kinetic_(series_, "kinetic"),
+        grav_(series_, "gravitational"), elastic_(series_, "elastic"), zcm_(series_, "z_cm"),
+        vcm_(series_, "v_cm"), contacts_(series_, "contacts"), n_(n), forward_(forward) {
+    if (trajectories) traj_ = std::make_unique<io::Group>(f.create_group("trajectories"));
+  }
+  void sample(const dem::Sample& s) override {
+    time_.push(s.time);
+    energy_.push(s.energy);
+    kinetic_.push(s.kinetic);
+    grav_.push(s.gravitational);
+    elastic_.push(s.elastic);
+    zcm_.push(s.z_cm);
+    vcm_.push(s.v_cm);
+    contacts_.push(s.contacts);
+    if (traj_ && s.z) {
+      z_.insert(z_.end(), s.z->begin(), s.z->end());
+      v_.insert(v_.end(), s.v->begin(), s.v->end());
+    }
+    if (forward_) forward_->sample(s);
+  }
+  void progress(double t, double e, double thr) override {
+    if (forward_) forward_->progress(t, e, thr);
+  }
+  void finish() {
+    time_.flush(), energy_.flush(), kinetic_.flush(), grav_.flush(), elastic_.flush();
+    zcm_.flush(), vcm_.flush(), contacts_.flush();
+    if (traj_) {
+      const std::size_t rows = z_.size() / static_cast<std::size_t>(n_);
+      traj_->write_matrix("z", rows, static_cast<std::size_t>(n_), z_);
+      traj_->write_matrix("v", rows, static_cast<std::size_t>(n_), v_);
+    }
+  }
+
+ private:
+  io::Group series_;
+  io::Appender<double> time_, energy_, kinetic_, grav_, elastic_, zcm_, vcm_;
+  io::Appender<std::int32_t> contacts_;
+  std::unique_ptr<io::Group> traj_;
+  std::vector<double> z_, v_;
+  int n_;
+  dem::Observer* forward_;
+};
+
+RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const dem::TapResult& r) {
+  RunRecord rec;
+  rec.status = r.at_rest ? "at_rest" : "not_at_rest";
+  rec.n_particles = p.n_particles;
+  rec.restitution = p.restitution;
+  rec.wall_restitution = p.wall_restitution;
+  rec.amplitude_over_d = c.real("tap.amplitude_over_d");
+  rec.amplitude = p.amplitude;
+  rec.frequency = p.frequency;
+  rec.diameter = p.diameter;
+  rec.mass = p.mass;
+  rec.gravity = p.gravity;
+  rec.contact_time = p.contact_time;
+  rec.dt = p.dt;
+  rec.threshold = p.protocol.rest_threshold;
+  rec.v_peak = r.v_peak;
+  rec.tau_r = r.tau_r;
+  rec.e0 = r.e0;
+  rec.e_max = r.e_max;
+  rec.t_e_max = r.t_e_max;
+  rec.launch_velocity = r.launch_velocity;
+  rec.launch_time = r.launch_time;
+  rec.collisions_pp = r.collisions_pp;
+  rec.collisions_pw = r.collisions_pw;
+  rec.steps_taken = r.steps_taken;
+  rec.steps_plain = r.steps_plain;
+  rec.contact_steps = r.contact_steps;
+  rec.relax_steps = r.relax_steps;
+  // The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as printed,
+  // and with the measured launch speed.
+  const theory::Tap tap{p.frequency, p.amplitude, p.gravity};
+  const double thr = rec.threshold;
+  if (p.restitution < 1.0) {
+    rec.theory_tau_r = theory::rest_time_1d(p.n_particles, p.restitution, tap, thr).tau_r;
+    rec.theory_tau_r_printed =
+        theory::rest_time_1d(p.n_particles, p.restitution, tap, thr, theory::Variant::printed).tau_r;
+    rec.theory_tau_r_launch =
+        std::isfinite(r.launch_velocity) && r.launch_velocity > 0
+            ? theory::rest_time_1d(p.n_particles, p.restitution, tap, thr,
+                                   theory::Variant::self_consistent, r.launch_velocity)
+                  .tau_r
+            : std::nan("");
+  } else {
+    rec.theory_tau_r = rec.theory_tau_r_printed = rec.theory_tau_r_launch =
+        std::numeric_limits<double>::infinity();
+  }
+  return rec;
+}
+
+void write_record(io::Location& s, const RunRecord& r) {
+  s.attr("status", r.status);
+  s.attr("n_particles", static_cast<std::int64_t>(r.n_particles));
+  for (auto [name, v] : std::initializer_list<std::pair<const char*, double>>{
+           {"restitution", r.restitution}, {"wall_restitution", r.wall_restitution},
+           {"amplitude_over_d", r.amplitude_over_d}, {"amplitude", r.amplitude},
+           {"frequency", r.frequency}, {"diameter", r.diameter}, {"mass", r.mass},
+           {"gravity", r.gravity}, {"contact_time", r.contact_time}, {"dt", r.dt},
+           {"threshold", r.threshold}, {"v_peak", r.v_peak}, {"tau_r", r.tau_r}, {"e0", r.e0},
+           {"e_max", r.e_max}, {"t_e_max", r.t_e_max}, {"launch_velocity", r.launch_velocity},
+           {"launch_time", r.launch_time}, {"wall_time_s", r.wall_time_s},
+           {"theory_tau_r", r.theory_tau_r}, {"theory_tau_r_printed", r.theory_tau_r_printed},
+           {"theory_tau_r_launch", r.theory_tau_r_launch}})
+    s.attr(name, v);
+  for (auto [name, v] : std::initializer_list<std::pair<const char*, std::int64_t>>{
+           {"collisions_pp", r.collisions_pp}, {"collisions_pw", r.collisions_pw},
+           {"steps_taken", r.steps_taken}, {"steps_plain", r.steps_plain},
+           {"contact_steps", r.contact_steps}, {"relax_steps", r.relax_steps}})
+    s.attr(name, v);
+}
+
+std::string json_number(double x) {
+  if (!std::isfinite(x)) return "null";
+  return fmt::format("{:.17g}", x);
+}
+
+}  // namespace
+
+std::string run_name(const core::Case& c) {
+  const std::string& name = c.string("output.name");
+  if (!name.empty()) return name;
+  if (!c.source().empty()) return std::filesystem::path(c.source()).stem().string();
+  return "run";
+}
+
+std::filesystem::path run_file_path(const core::Case& c) {
+  return std::filesystem::path(c.string("output.directory")) / (run_name(c) + ".h5");
+}
+
+RunRecord run_case(const core::Case& c, const RunOptions& options) {
+  const dem::DemParameters p = dem::dem_parameters(c);
+  const auto start = std::chrono::steady_clock::now();
+  RunRecord rec;
+  if (options.file.empty()) {
+    const dem::TapResult r = dem::run_dem(p, options.progress);
+    rec = make_record(c, p, r);
+  } else {
+    std::filesystem::create_directories(options.file.parent_path().empty()
+                                            ? std::filesystem::path(".")
+                                            : options.file.parent_path());
+    const std::filesystem::path part = options.file.string() + ".part";
+    try {
+      dem::TapResult r;
+      {
+        io::File f(part, io::File::Mode::create);
+        f.attr("tapdecay_version", std::string(kVersion));
+        f.attr("case", c.without_sweep().to_toml());
+        f.attr("created_utc", utc_now());
+        SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress);
+        r = dem::run_dem(p, &writer);
+        writer.finish();
+        rec = make_record(c, p, r);
+        rec.wall_time_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        f.attr("status", rec.status);
+        io::Group s = f.create_group("summary");
+        write_record(s, rec);
+        f.create_group("rest_state").write("z", r.rest_z);
+        io::Group fin = f.create_group("final_state");
+        fin.write("z", r.final_z);
+        fin.write("v", r.final_v);
+      }
+      std::filesystem::rename(part, options.file);
+    } catch (...) {
+      std::error_code ec;
+      std::filesystem::remove(part, ec);
+      throw;
+    }
+  }
+  rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return rec;
+}
+
+RunRecord read_run_record(const std::filesystem::path& file) {
+  io::File f(file, io::File::Mode::read);
+  io::Group s = f.open_group("summary");
+  RunRecord r;
+  r.status = s.attr_string("status");
+  r.n_particles = static_cast<int>(s.attr_integer("n_particles"));
+  auto d = [&](const char* name) { return s.attr_real(name); };
+  auto i = [&](const char* name) { return s.attr_integer(name); };
+  r.restitution = d("restitution");
+  r.wall_restitution = d("wall_restitution");
+  r.amplitude_over_d = d("amplitude_over_d");
+  r.amplitude = d("amplitude");
+  r.frequency = d("frequency");
+  r.diameter = d("diameter");
+  r.mass = d("mass");
+  r.gravity = d("gravity");
+  r.contact_time = d("contact_time");
+  r.dt = d("dt");
+  r.threshold = d("threshold");
+  r.v_peak = d("v_peak");
+  r.tau_r = d("tau_r");
+  r.e0 = d("e0");
+  r.e_max = d("e_max");
+  r.t_e_max = d("t_e_max");
+  r.launch_velocity = d("launch_velocity");
+  r.launch_time = d("launch_time");
+  r.wall_time_s = d("wall_time_s");
+  r.theory_tau_r = d("theory_tau_r");
+  r.theory_tau_r_printed = d("theory_tau_r_printed");
+  r.theory_tau_r_launch = d("theory_tau_r_launch");
+  r.collisions_pp = i("collisions_pp");
+  r.collisions_pw = i("collisions_pw");
+  r.steps_taken = i("steps_taken");
+  r.steps_plain = i("steps_plain");
+  r.contact_steps = i("contact_steps");
+  r.relax_steps = i("relax_steps");
+  return r;
+}
+
+std::string read_case_text(const std::filesystem::path& file) {
+  io::File f(file, io::File::Mode::read);
+  return f.attr_string("case");
+}
+
+void write_summary_json(const std::filesystem::path& file, const RunRecord& r) {
+  std::ofstream out(file);
+  out << "{\n"
+      << "  \"status\": \"" << r.status << "\",\n"
+      << "  \"n_particles\": " << r.n_particles << ",\n"
+      << "  \"restitution\": " << json_number(r.restitution) << ",\n"
+      << "  \"amplitude_over_d\": " << json_number(r.amplitude_over_d) << ",\n"
+      << "  \"tau_r\": " << json_number(r.tau_r) << ",\n"
+      << "  \"theory_tau_r\": " << json_number(r.theory_tau_r) << ",\n"
+      << "  \"theory_tau_r_printed\": " << json_number(r.theory_tau_r_printed) << ",\n"
+      << "  \"theory_tau_r_launch\": " << json_number(r.theory_tau_r_launch) << ",\n"
+      << "  \"v_peak\": " << json_number(r.v_peak) << ",\n"
+      << "  \"launch_velocity\": " << json_number(r.launch_velocity) << ",\n"
+      << "  \"e0\": " << json_number(r.e0) << ",\n"
+      << "  \"e_max\": " << json_number(r.e_max) << ",\n"
+      << "  \"collisions_pp\": " << r.collisions_pp << ",\n"
+      << "  \"collisions_pw\": " << r.collisions_pw << ",\n"
+      << "  \"steps_taken\": " << r.steps_taken << ",\n"
+      << "  \"steps_plain\": " << r.steps_plain << ",\n"
+      << "  \"wall_time_s\": " << json_number(r.wall_time_s) << "\n"
+      << "}\n";
+}
+
+std::string format_summary(const RunRecord& r) {
+  std::string s;
+  s += fmt::format("N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s, dt = t_c/{:g}\n",
+                   r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time,
+                   r.contact_time / r.dt);
+  if (r.status == "at_rest")
+    s += fmt::format("rest time tau_r      = {:.6g} s\n", r.tau_r);
+  else
+    s += fmt::format("not at rest by t = {:.6g} s (protocol.max_time)\n", static_cast<double>(r.steps_plain) * r.dt);
+  s += fmt::format("theory (Eq. 5, v_peak, beta = 1) = {:.6g} s   as printed = {:.6g} s\n",
+                   r.theory_tau_r, r.theory_tau_r_printed);
+  s += fmt::format("theory with the measured launch speed = {:.6g} s\n", r.theory_tau_r_launch);
+  s += fmt::format("launch speed = {:.4f} v_peak (v_peak = {:.4g} m/s), E_max = {:.4f} E0\n",
+                   r.launch_velocity / r.v_peak, r.v_peak, r.e_max / r.e0);
+  s += fmt::format("collisions: {} particle-particle, {} particle-base\n", r.collisions_pp,
+                   r.collisions_pw);
+  s += fmt::format("steps: {} taken, {} plain ({:.1f}x fewer), wall time {:.3g} s\n", r.steps_taken,
+                   r.steps_plain, r.steps_taken > 0 ? double(r.steps_plain) / double(r.steps_taken) : 0.0,
+                   r.wall_time_s);
+  return s;
+}
+
+}  // namespace tapdecay::app

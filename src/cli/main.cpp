@@ -1,0 +1,224 @@
+// tapdecay: the command-line interface.
+//   tapdecay run CASE.toml [--set key=value ...]      one run: HDF5 file + summary
+//   tapdecay sweep CASE.toml [--jobs N] [--force]     a sweep: run files + results table + fits
+//   tapdecay theory [CASE.toml] [--n LIST]            the paper's predictions for a case
+//   tapdecay check CASE.toml                          validate and print the resolved case
+//   tapdecay schema [--markdown]                      every case key with its range and default
+// Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "tapdecay/app/progress.hpp"
+#include "tapdecay/app/run.hpp"
+#include "tapdecay/app/sweep.hpp"
+#include "tapdecay/core/case.hpp"
+#include "tapdecay/core/error.hpp"
+#include "tapdecay/theory/theory.hpp"
+#include "tapdecay/version.hpp"
+
+namespace {
+
+using namespace tapdecay;
+
+core::Case load(const std::string& file, const std::vector<std::string>& sets) {
+  if (file.empty()) return core::Case::from_string("", "", sets);
+  return core::Case::from_file(file, sets);
+}
+
+int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool quiet) {
+  const core::Case c = load(file, sets);
+  if (!c.sweep().axes.empty())
+    std::fprintf(stderr, "note: %s has a [sweep.vary] section; `tapdecay run` ignores it "
+                 "(use `tapdecay sweep`).\n", file.c_str());
+  const core::Case one = c.without_sweep();
+  app::ProgressPrinter progress;
+  app::RunOptions opt;
+  if (one.boolean("output.write_file")) opt.file = app::run_file_path(one);
+  opt.progress = quiet ? nullptr : &progress;
+  const app::RunRecord r = app::run_case(one, opt);
+  progress.done();
+  if (!opt.file.empty()) {
+    auto json = opt.file;
+    json.replace_extension(".summary.json");
+    app::write_summary_json(json, r);
+  }
+  std::printf("%s", app::format_summary(r).c_str());
+  if (!opt.file.empty()) std::printf("wrote %s\n", opt.file.c_str());
+  return r.status == "at_rest" ? kExitOk : kExitNotAtRest;
+}
+
+int cmd_sweep(const std::string& file, const std::vector<std::string>& sets, int jobs, bool force,
+              bool quiet) {
+  const core::Case c = load(file, sets);
+  if (c.sweep().axes.empty())
+    throw InputError({file + ": no [sweep.vary] section; nothing to sweep (see docs/cases.md)"});
+  std::fprintf(stderr, "sweep %s: %zu points x %lld members -> %s\n", file.c_str(),
+               c.sweep().point_count(), static_cast<long long>(c.sweep().ensemble),
+               app::sweep_folder(c).c_str());
+  const app::SweepResult r = app::run_sweep(c, {jobs, quiet, force});
+  std::printf("%s", app::format_fits(r.fits).c_str());
+  std::printf("%zu runs: %zu ran, %zu done before, %zu failed; wall time %.1f s\n", r.runs.size(),
+              r.ran, r.reused, r.failed, r.wall_time_s);
+  std::printf("wrote %s\n", (r.folder / "results.h5").c_str());
+  return r.failed ? kExitRuntime : kExitOk;
+}
+
+std::vector<int> parse_n_list(const std::string& text) {
+  // "1:20" or "1,2,5,10"
+  std::vector<int> out;
+  const auto colon = text.find(':');
+  try {
+    if (colon != std::string::npos) {
+      const int a = std::stoi(text.substr(0, colon)), b = std::stoi(text.substr(colon + 1));
+      for (int n = a; n <= b; ++n) out.push_back(n);
+    } else {
+      std::size_t pos = 0;
+      while (pos <= text.size()) {
+        const auto comma = text.find(',', pos);
+        out.push_back(std::stoi(text.substr(pos, comma - pos)));
+        if (comma == std::string::npos) break;
+        pos = comma + 1;
+      }
+    }
+  } catch (const std::exception&) {
+    throw InputError({"--n '" + text + "': expected a list like 1,2,5 or a range like 1:20"});
+  }
+  for (int n : out)
+    if (n < 1) throw InputError({"--n: N must be >= 1, got " + std::to_string(n)});
+  return out;
+}
+
+int cmd_theory(const std::string& file, const std::vector<std::string>& sets,
+               const std::string& n_list, double launch_factor) {
+  const core::Case c = load(file, sets).without_sweep();
+  const double eps = c.real("contact.restitution");
+  const double d = c.real("particles.diameter");
+  const theory::Tap tap{c.real("tap.frequency"), c.real("tap.amplitude_over_d") * d,
+                        c.real("scene.gravity")};
+  const double thr = c.real("protocol.rest_threshold");
+  const double v_peak = theory::peak_velocity(tap);
+  const double v_launch = launch_factor > 0 ? launch_factor * v_peak : (1.0 + eps) * v_peak;
+  std::printf("eps = %g, A/d = %g (A = %g m), f = %g Hz, g = %g, threshold E_r/E0 = %g\n", eps,
+              c.real("tap.amplitude_over_d"), tap.amplitude, tap.frequency, tap.gravity, thr);
+  std::printf("v_peak = %.6g m/s; launch speed for the last columns: %.4g v_peak\n", v_peak,
+              v_launch / v_peak);
+  if (eps >= 1.0) {
+    std::printf("eps = 1: no dissipation, tau_r is infinite\n");
+    return kExitOk;
+  }
+  const auto sc1 = theory::rest_time_1d(1, eps, tap, thr);
+  const auto pr1 = theory::rest_time_1d(1, eps, tap, thr, theory::Variant::printed);
+  const auto la1 = theory::rest_time_1d(1, eps, tap, thr, theory::Variant::self_consistent, v_launch);
+  std::printf("self-consistent: gamma = %.6g s, n_r = %.6g, alpha = %.6g s (Eq. 7, 11, 15)\n",
+              sc1.gamma, sc1.n_r, sc1.alpha);
+  std::printf("as printed:      gamma = %.6g s, n_r = %.6g, alpha = %.6g s (Eq. 12, 15, 21)\n",
+              pr1.gamma, pr1.n_r, pr1.alpha);
+  std::printf("launch-corrected gamma = %.6g s, n_r = %.6g, alpha = %.6g s\n", la1.gamma, la1.n_r,
+              la1.alpha);
+  std::printf("%6s %16s %16s %16s\n", "N", "tau_r [s]", "printed [s]", "launch [s]");
+  for (int n : parse_n_list(n_list)) {
+    std::printf("%6d %16.6g %16.6g %16.6g\n", n, theory::rest_time_1d(n, eps, tap, thr).tau_r,
+                theory::rest_time_1d(n, eps, tap, thr, theory::Variant::printed).tau_r,
+                theory::rest_time_1d(n, eps, tap, thr, theory::Variant::self_consistent, v_launch)
+                    .tau_r);
+  }
+  return kExitOk;
+}
+
+int cmd_schema(bool markdown) {
+  if (markdown) {
+    std::printf("| key | type | default | allowed | unit | meaning |\n|---|---|---|---|---|---|\n");
+    for (const auto& k : core::schema()) {
+      const std::string def = k.default_from.empty() ? core::format_value(k.default_value)
+                                                     : "= " + std::string(k.default_from);
+      std::printf("| `%s` | %s | `%s` | %s | %s | %s |\n", std::string(k.path).c_str(),
+                  std::string(core::type_name(k.type)).c_str(), def.c_str(), k.allowed().c_str(),
+                  std::string(k.unit).c_str(), std::string(k.doc).c_str());
+    }
+    return kExitOk;
+  }
+  for (const auto& k : core::schema()) {
+    const std::string def = k.default_from.empty() ? core::format_value(k.default_value)
+                                                   : "= " + std::string(k.default_from);
+    std::printf("%-34s %-10s default %-14s allowed %s\n", std::string(k.path).c_str(),
+                std::string(core::type_name(k.type)).substr(2).c_str(), def.c_str(),
+                k.allowed().c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"tapdecay: energy decay in tapped granular media (DEM, theory, sweeps)"};
+  app.set_version_flag("--version", std::string(tapdecay::kVersion));
+  app.require_subcommand(1);
+
+  std::string file, n_list = "1:20";
+  std::vector<std::string> sets;
+  int jobs = 0;
+  bool force = false, quiet = false, markdown = false;
+  double launch_factor = 0.0;
+
+  auto* run = app.add_subcommand("run", "Run one case: relax, tap, measure tau_r; write an HDF5 file");
+  run->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
+  run->add_option("--set", sets, "Override a case key: key=value (repeatable)");
+  run->add_flag("-q,--quiet", quiet, "No progress bar");
+
+  auto* sweep = app.add_subcommand("sweep", "Run every point of the case's [sweep.vary] in parallel");
+  sweep->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
+  sweep->add_option("--set", sets, "Override a case key: key=value (repeatable)");
+  sweep->add_option("-j,--jobs", jobs, "Parallel runs (default: sweep.jobs, else all cores)")
+      ->check(CLI::NonNegativeNumber);
+  sweep->add_flag("--force", force, "Rerun points already done");
+  sweep->add_flag("-q,--quiet", quiet, "No line per finished run");
+
+  auto* th = app.add_subcommand("theory", "Print the paper's predictions (Eq. 5-15) for a case");
+  th->add_option("case", file, "Case file (TOML); defaults if absent")->check(CLI::ExistingFile);
+  th->add_option("--set", sets, "Override a case key: key=value (repeatable)");
+  th->add_option("--n", n_list, "Particle numbers: a list 1,2,5 or a range 1:20");
+  th->add_option("--launch", launch_factor,
+                 "Launch speed in units of v_peak for the launch-corrected column (default 1 + eps)")
+      ->check(CLI::PositiveNumber);
+
+  auto* check = app.add_subcommand("check", "Validate a case and print it fully resolved");
+  check->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
+  check->add_option("--set", sets, "Override a case key: key=value (repeatable)");
+
+  auto* schema = app.add_subcommand("schema", "List every case key with its type, default and range");
+  schema->add_flag("--markdown", markdown, "As a Markdown table (docs/cases.md)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : tapdecay::kExitBadInput;
+  }
+  try {
+    if (*run) return cmd_run(file, sets, quiet);
+    if (*sweep) return cmd_sweep(file, sets, jobs, force, quiet);
+    if (*th) return cmd_theory(file, sets, n_list, launch_factor);
+    if (*check) {
+      const auto c = load(file, sets);
+      tapdecay::dem::dem_parameters(c.without_sweep());
+      std::printf("%s", c.to_toml().c_str());
+      return tapdecay::kExitOk;
+    }
+    if (*schema) return cmd_schema(markdown);
+  } catch (const tapdecay::InputError& e) {
+    for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.c_str());
+    return tapdecay::kExitBadInput;
+  } catch (const tapdecay::SimulationError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return tapdecay::kExitRuntime;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return tapdecay::kExitRuntime;
+  }
+  return tapdecay::kExitOk;
+}

@@ -1,0 +1,117 @@
+// The case schema: every key a case file may hold, its type, default, range and meaning.
+// Adding a key is one line here; docs/cases.md is generated from this table (`tapdecay schema`).
+#include <algorithm>
+#include <limits>
+
+#include "tapdecay/core/case.hpp"
+
+namespace tapdecay::core {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+KeySpec real(std::string_view path, double def, double lo, double hi, bool lo_ex, bool hi_ex,
+             std::string_view unit, std::string_view doc) {
+  return KeySpec{path, Type::real, Value{def}, {}, lo, hi, lo_ex, hi_ex, {}, unit, doc};
+}
+KeySpec real_from(std::string_view path, std::string_view from, double lo, double hi, bool lo_ex,
+                  bool hi_ex, std::string_view unit, std::string_view doc) {
+  return KeySpec{path, Type::real, Value{0.0}, from, lo, hi, lo_ex, hi_ex, {}, unit, doc};
+}
+KeySpec integer(std::string_view path, std::int64_t def, double lo, double hi, std::string_view doc) {
+  return KeySpec{path, Type::integer, Value{def}, {}, lo, hi, false, false, {}, "", doc};
+}
+KeySpec boolean(std::string_view path, bool def, std::string_view doc) {
+  return KeySpec{path, Type::boolean, Value{def}, {}, -kInf, kInf, false, false, {}, "", doc};
+}
+KeySpec choice(std::string_view path, std::string_view def, std::vector<std::string_view> choices,
+               std::string_view doc) {
+  return KeySpec{path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false,
+                 std::move(choices), "", doc};
+}
+KeySpec text(std::string_view path, std::string_view def, std::string_view doc) {
+  return KeySpec{path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false, {}, "", doc};
+}
+
+std::vector<KeySpec> make_schema() {
+  return {
+      // scene: which system and which engine. slot2d/box3d (issue #4) and the continuum engine
+      // (issue #3) add choices here.
+      choice("scene.type", "column1d", {"column1d"}, "The system: a 1D column of N spheres on a tapped base."),
+      choice("scene.engine", "dem", {"dem"}, "The engine that runs the scene."),
+      integer("scene.n_particles", 10, 1, 100000, "N, the number of particles."),
+      real("scene.gravity", 9.81, 0.0, 1000.0, true, false, "m/s^2", "g, along -z."),
+
+      real("particles.diameter", 0.005, 0.0, 1.0, true, false, "m", "d, sphere diameter."),
+      real("particles.density", 7850.0, 0.0, 1e5, true, false, "kg/m^3", "Material density (steel)."),
+
+      real("contact.restitution", 0.98, 0.0, 1.0, true, false, "",
+           "eps, particle-particle normal restitution (Eq. 3, 4)."),
+      real_from("contact.wall_restitution", "contact.restitution", 0.0, 1.0, true, false, "",
+                "eps_w, particle-base restitution; defaults to contact.restitution."),
+      real("contact.contact_time", 1e-5, 0.0, 1.0, true, false, "s",
+           "t_c, the duration of every contact (Eq. 3, 4); the paper uses 1e-5."),
+      boolean("contact.clip_attractive", false,
+              "Clip the small attractive dashpot force at the end of a contact (the restitution "
+              "formula assumes no clipping)."),
+
+      choice("tap.waveform", "half_sine", {"half_sine", "raised_cosine", "launch_velocity"},
+             "Base motion: half_sine z_b = A sin(2 pi f t) for t <= 1/(2f); raised_cosine z_b = "
+             "A (1 - cos(2 pi f t))/2 for t <= 1/f; launch_velocity: the base stays still and every "
+             "particle starts with v_peak (the theory's assumption)."),
+      real("tap.frequency", 30.0, 0.0, 1e5, true, false, "Hz", "f, tap frequency."),
+      real("tap.amplitude_over_d", 2.0, 0.0, 1000.0, true, false, "",
+           "A/d, tap amplitude in particle diameters."),
+      real("tap.amplitude_relative_shift", 0.0, -1e-2, 1e-2, false, false, "",
+           "A is multiplied by (1 + this); sweeps set it per ensemble member."),
+
+      choice("protocol.initial", "equilibrium", {"equilibrium", "touching"},
+             "Start of the relaxation: the static equilibrium of the column under gravity, or "
+             "touching spheres at zero overlap that settle dynamically."),
+      real("protocol.relax_max_time", 2.0, 0.0, 1e4, false, false, "s",
+           "Longest relaxation under gravity before the tap."),
+      real("protocol.relax_kinetic_tol", 1e-16, 0.0, 1.0, true, false, "",
+           "Relaxation ends when the kinetic energy is below this fraction of N m g d."),
+      real("protocol.rest_threshold", 1e-5, 0.0, 1.0, true, true, "",
+           "E_r/E0: tau_r is the first time E(t) <= this times E0."),
+      real("protocol.max_time", 1000.0, 0.0, 1e7, true, false, "s",
+           "Physical time after which a run that has not come to rest stops (status not_at_rest)."),
+
+      real("integrator.dt_over_tc", 0.02, 0.0, 1.0, true, false, "",
+           "dt/t_c; 0.02 is the paper's t_c/50."),
+      boolean("integrator.skip_free_flight", true,
+              "Jump exactly over contact-free intervals (exact ballistic flight)."),
+      boolean("integrator.allow_unstable", false,
+              "Run even if dt exceeds the stability limit of the contact stiffness (for tests)."),
+      real("integrator.max_overlap_fraction", 0.5, 0.0, 2.0, true, false, "",
+           "A run stops with a diagnostic if an overlap exceeds this fraction of d."),
+
+      text("output.directory", "runs", "Folder for run files (created)."),
+      text("output.name", "", "Run name; empty: the case file's name."),
+      real("output.sample_interval", 1e-2, 0.0, 1e6, false, false, "s",
+           "Time between samples of the /series datasets; 0 disables them."),
+      boolean("output.trajectories", false, "Also store z and v of every particle at each sample."),
+      boolean("output.write_file", true, "Write the HDF5 run file (sweeps always write one per run)."),
+
+      integer("sweep.ensemble", 1, 1, 1000,
+              "Runs per sweep point, member k with tap.amplitude_relative_shift = k * sweep.perturbation."),
+      real("sweep.perturbation", 1e-9, 0.0, 1e-3, false, false, "",
+           "Relative change of A between ensemble members."),
+      integer("sweep.jobs", 0, 0, 1024, "Parallel runs; 0 = all cores."),
+  };
+}
+
+}  // namespace
+
+const std::vector<KeySpec>& schema() {
+  static const std::vector<KeySpec> keys = make_schema();
+  return keys;
+}
+
+const KeySpec* find_key(std::string_view path) {
+  const auto& keys = schema();
+  auto it = std::find_if(keys.begin(), keys.end(), [&](const KeySpec& k) { return k.path == path; });
+  return it == keys.end() ? nullptr : &*it;
+}
+
+}  // namespace tapdecay::core

@@ -1,0 +1,22 @@
+# Tests are organised by module. Labels: "unit" (fast, default), "physics" (slower reference checks,
+# still in the default run), "stress" (stability suite; run with `ctest -L stress`), "long" (excluded
+# from the default run).
+function(tapdecay_test name)
+  cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} tapdecay_warnings GTest::gtest_main)
+  if(NOT T_LABEL)
+    set(T_LABEL unit)
+  endif()
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT}
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(core)
+add_subdirectory(theory)
+add_subdirectory(dem)
+add_subdirectory(io)
+add_subdirectory(app)

@@ -1,0 +1,6 @@
+# The Python post-processing scripts (postprocess/), tested on synthetic HDF5 files with Debian's
+# interpreter (numpy, h5py, matplotlib, scipy). See postprocess/README.md.
+add_test(NAME postprocess.unittest
+  COMMAND /usr/bin/python3 -m unittest -v test_postprocess
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(postprocess.unittest PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
