@@ -12,6 +12,7 @@ endif()
 option(TAPDECAY_WERROR "Treat compiler warnings as errors" ON)
 option(TAPDECAY_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(TAPDECAY_TESTS "Build the tests" ON)
+option(TAPDECAY_BENCH "Build the benchmarks in bench/" ON)
 
 # Dependencies: all Debian 12 packages (scripts/install-deps.sh). Found even where not used yet, so
 # that a missing one fails at configure time, not in a later module.
@@ -46,6 +47,10 @@ endif()
 
 # Modules: core <- theory <- dem <- app (run, sweep, fit) <- cli; io is used by app.
 add_subdirectory(src)
+
+if(TAPDECAY_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
 
 if(TAPDECAY_TESTS)
   enable_testing()

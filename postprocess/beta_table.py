@@ -120,7 +120,8 @@ def summary_lines(results_list, tags, comb):
     mean, sem, n = comb["mean"], comb["sem"], comb["n"]
     skipped = f", {comb['n_skipped']} not converged left out" if comb["n_skipped"] else ""
     lines.append((f"beta, mean over {n} data set(s) of {len(results_list)} file(s){skipped}",
-                  fmt_pm(mean, sem) + (" (sem)" if _finite(sem) else " (one set: no sem)")))
+                  fmt_pm(mean, sem) + (" (fit error of the one set)" if comb["sem_is_fit_error"]
+                                       else " (sem)")))
     lines.append((f"  difference from the paper's {fmt_pm(paper_b, paper_e)}",
                   fmt_sigma(sigma_diff(mean, sem, paper_b, paper_e))))
     lines.append(("  difference from the theory's beta = 1",
@@ -151,7 +152,8 @@ def print_plain(header, body, lines, out):
     out.write("  ".join("-" * w for w in widths) + "\n")
     for row in body:
         out.write(line(row) + "\n")
-    out.write("\nComparison (differences in units of the combined uncertainty sqrt(err_1^2 + err_2^2)):\n")
+    out.write("\nComparison (differences in units of the combined uncertainty "
+              "sqrt(err_1^2 + err_2^2)):\n")
     width = max(len(k) for k, _ in lines)
     for key, val in lines:
         out.write(f"{key.ljust(width)}  {val}\n")

@@ -10,13 +10,12 @@ Bottom panel (when /series/z_cm is present): height of the centre of mass above 
 in particle diameters, which shows the bed's flights.
 
 Sample run:
-    postprocess/plot_run.py runs/quickstart/run.h5 -o runs/quickstart/energy.png
+    postprocess/plot_run.py runs/quickstart.h5 -o runs/quickstart.png
 """
 
 import argparse
 import math
 import os
-import sys
 
 import numpy as np
 
@@ -65,7 +64,10 @@ def info_lines(s):
     if finite(s.get("wall_restitution")):
         eps += rf",  $\varepsilon_w$ = {tdplot.fmt_num(s['wall_restitution'])}"
     lines.append(eps)
-    ad = rf"$A/d$ = {tdplot.fmt_num(s['amplitude'] / s['diameter'])}"
+    a_over_d = s.get("amplitude_over_d")
+    if not finite(a_over_d):
+        a_over_d = s["amplitude"] / s["diameter"]
+    ad = rf"$A/d$ = {tdplot.fmt_num(a_over_d)}"
     if finite(s.get("frequency")):
         ad += rf",  $f$ = {tdplot.fmt_num(s['frequency'])} Hz"
     lines.append(ad)
@@ -77,7 +79,8 @@ def info_lines(s):
         lines.append(r"$v_\mathrm{launch}/v_\mathrm{peak}$ = "
                      f"{s['launch_velocity'] / s['v_peak']:.3f}")
     if finite(s["e0"]) and s["e0"] > 0:
-        lines.append(r"$E_0 = \frac{1}{2} N m v_\mathrm{peak}^2$ = " + tdplot.fmt_pow10(s["e0"]) + " J")
+        lines.append(r"$E_0 = \frac{1}{2} N m v_\mathrm{peak}^2$ = "
+                     + tdplot.fmt_pow10(s["e0"]) + " J")
         lines.append(rf"$E_\mathrm{{max}}/E_0$ = {s['e_max'] / s['e0']:.3f}")
     if "collisions_pp" in s and "collisions_pw" in s:
         lines.append(f"collisions: {int(s['collisions_pp'])} p-p, {int(s['collisions_pw'])} p-w")
@@ -92,7 +95,8 @@ def plot(run, out, title=None, show_z=True):
     if not (finite(e0) and e0 > 0):
         raise tdio.TdioError(f"{run['path']}: /summary e0 = {e0} is not a positive energy")
     ratio = np.asarray(ser["energy"], dtype=float) / e0
-    n_nonpos = int(np.sum(~(ratio > 0)))
+    # the first sample is the bed at rest (E = 0) by construction: only count the others
+    n_nonpos = int(np.sum(~(ratio[1:] > 0)))
     ratio = np.where(ratio > 0, ratio, np.nan)
     threshold = float(s["threshold"])
 
@@ -151,7 +155,7 @@ def plot(run, out, title=None, show_z=True):
     if status:
         sub.append(str(status).replace("_", " "))
     if n_nonpos:
-        sub.append(f"{n_nonpos} of {t.size} samples with $E \\leq 0$ not shown")
+        sub.append(f"{n_nonpos} samples with $E \\leq 0$ not shown")
     ax.set_title(f"Energy decay after one tap: {head}" + (f"   ({'; '.join(sub)})" if sub else ""),
                  fontsize=10.5)
 
@@ -177,7 +181,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(
         description="Plot E(t)/E0 of one tapdecay DEM run file (HDF5) with the measured and "
                     "theoretical rest times.",
-        epilog="Example: postprocess/plot_run.py runs/quickstart/run.h5 -o energy.png")
+        epilog="Example: postprocess/plot_run.py runs/quickstart.h5 -o runs/quickstart.png")
     ap.add_argument("run", metavar="RUN.h5", help="run file written by tapdecay")
     ap.add_argument("-o", "--output", metavar="OUT.png",
                     help="output PNG (default: RUN.png beside the run file)")

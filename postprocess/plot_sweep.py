@@ -53,7 +53,8 @@ N_LABEL = r"number of particles, $N$"
 class DataSet:
     """The points of one data set (one /points 'set' of one file), sorted by N."""
 
-    def __init__(self, file_index, tag, set_id, label, rows, index):
+    def __init__(self, file_index, tag, set_id, label, rows, index, n_failed=0):
+        self.n_failed = n_failed  # points left out: every member failed, N unknown
         self.file_index = file_index
         self.tag = tag
         self.set_id = set_id
@@ -73,7 +74,10 @@ def label_from_columns(points, sel, keys):
         col = key.rsplit(".", 1)[-1]
         if col == "n_particles" or col not in points:
             continue
-        vals = np.unique(np.asarray(points[col][sel], dtype=float))
+        vals = np.asarray(points[col][sel], dtype=float)
+        vals = np.unique(vals[np.isfinite(vals)])
+        if vals.size == 0:
+            continue
         symbol, unit = tdplot.KEY_COLUMNS.get(col, (col.replace("_", " "), ""))
         parts.append(f"{symbol} = {tdplot.fmt_num(vals[0])}{unit}")
     return ", ".join(parts)
@@ -87,16 +91,20 @@ def build_sets(results_list, tags):
                       if "label" in r and "set" in r}
         keys = tdio.swept_keys(res)
         set_col = np.asarray(pts["set"], dtype=np.int64)
+        n_col = np.asarray(pts["n_particles"], dtype=float)
         for sid in np.unique(set_col):
-            sel = set_col == sid
-            order = np.argsort(np.asarray(pts["n_particles"], dtype=float)[sel], kind="stable")
+            in_set = set_col == sid
+            # a point whose members all failed has NaN parameters (N included): count, don't draw
+            sel = in_set & np.isfinite(n_col)
+            n_failed = int(np.sum(in_set & ~np.isfinite(n_col)))
+            order = np.argsort(n_col[sel], kind="stable")
             rows = {k: np.asarray(v)[sel][order] for k, v in pts.items()
                     if not k.startswith("_")}
             if int(sid) in fit_labels:
                 label = tdplot.pretty_label(fit_labels[int(sid)])
             else:
-                label = label_from_columns(pts, sel, keys) or f"set {int(sid)}"
-            sets.append(DataSet(fi, tag, int(sid), label, rows, len(sets)))
+                label = label_from_columns(pts, in_set, keys) or f"set {int(sid)}"
+            sets.append(DataSet(fi, tag, int(sid), label, rows, len(sets), n_failed))
     return sets
 
 
@@ -105,8 +113,9 @@ def fixed_parameters(points):
     parts = []
     for col in ("restitution", "amplitude_over_d", "frequency"):
         if col in points:
-            vals = np.unique(np.asarray(points[col], dtype=float))
-            if vals.size == 1 and np.isfinite(vals[0]):
+            vals = np.asarray(points[col], dtype=float)
+            vals = np.unique(vals[np.isfinite(vals)])  # points whose members all failed: NaN
+            if vals.size == 1:
                 symbol, unit = tdplot.KEY_COLUMNS[col]
                 parts.append(f"{symbol} = {tdplot.fmt_num(vals[0])}{unit}")
     return ", ".join(parts)
@@ -188,6 +197,7 @@ def fig2(res, tag, sets, out):
     fixed = fixed_parameters(res["points"])
     fig, ax = plt.subplots(figsize=(7.6, 5.0))
     n_missing = n_partial = 0
+    n_failed = sum(ds.n_failed for ds in sets)
     ally = []
     for ds in sets:
         n, tau, sem, ok = measured(ds)
@@ -216,8 +226,10 @@ def fig2(res, tag, sets, out):
     # tau_r; a log tau_r axis keeps every set readable and shows the approach to the plateau.
     ax.set_xscale("log")
     ax.set_yscale("log")
-    allx = np.concatenate([ds.col("n_particles") for ds in sets])
-    ax.set_xlim(allx.min() / 1.15, allx.max() * 1.15)
+    allx = np.concatenate([ds.col("n_particles") for ds in sets] + [np.array([])])
+    allx = allx[np.isfinite(allx) & (allx > 0)]
+    if allx.size:
+        ax.set_xlim(allx.min() / 1.15, allx.max() * 1.15)
     lim = tdplot.log_limits(ally, pad=1.25)
     if lim:
         ax.set_ylim(*lim)
@@ -232,7 +244,8 @@ def fig2(res, tag, sets, out):
     members = member_text(sets)
     proxies = [
         Line2D([], [], color="0.2", marker="o", mfc="white", ls="none",
-               label="DEM: mean $\\pm$ s.e.m." + (f"\n({members} members)" if members else "")),
+               label=("DEM: one run per point" if members == "1" else
+                      "DEM: mean $\\pm$ s.e.m." + (f"\n({members} members)" if members else ""))),
         Line2D([], [], color="0.2", ls="--", lw=1.3,
                label="theory, Eq. (5) with $\\beta = 1$,\nlaunch at $v_\\mathrm{peak}$"),
         Line2D([], [], color="0.2", ls=":", lw=1.6,
@@ -241,6 +254,8 @@ def fig2(res, tag, sets, out):
     ax.legend(handles=proxies, loc="lower left", bbox_to_anchor=(1.02, 0.0), borderaxespad=0.0,
               fontsize=8.5)
     notes = []
+    if n_failed:
+        notes.append(f"{n_failed} point(s) whose members all failed not shown")
     if n_missing:
         notes.append(f"{n_missing} point(s) with no member at rest not shown")
     if n_partial:
@@ -278,8 +293,8 @@ def collapse_panel(ax, sets, alpha_key, gamma_key, power, ref_lines, multi):
     for ds in sets:
         n, y, yerr, pos, d, nn = rescaled(ds, alpha_key, gamma_key, power)
         n_drop += d
-        n_nan += nn
-        n_tot += n.size
+        n_nan += nn + ds.n_failed
+        n_tot += n.size + ds.n_failed
         allx.extend(n)
         if pos.any():
             ax.errorbar(n[pos], y[pos], yerr=clip_lower(y[pos], yerr[pos]), fmt=ds.marker,
@@ -289,6 +304,7 @@ def collapse_panel(ax, sets, alpha_key, gamma_key, power, ref_lines, multi):
     ax.set_xscale("log")
     ax.set_yscale("log")
     allx = np.asarray(allx, dtype=float)
+    allx = allx[np.isfinite(allx) & (allx > 0)]
     if allx.size:
         ax.set_xlim(allx.min() / 1.2, allx.max() * 1.2)
     nn = np.geomspace(*ax.get_xlim(), 100)
@@ -298,16 +314,15 @@ def collapse_panel(ax, sets, alpha_key, gamma_key, power, ref_lines, multi):
     lim = tdplot.log_limits(ally, pad=1.4)
     if lim:
         ax.set_ylim(*lim)
-    log_axis_labels(ax)
     ax.set_xlabel(N_LABEL)
     notes = []
     if n_drop:
         notes.append(f"{n_drop} of {n_tot} points with $\\tau_r \\leq \\gamma$ omitted")
     if n_nan:
-        notes.append(f"{n_nan} of {n_tot} points with no member at rest omitted")
+        notes.append(f"{n_nan} of {n_tot} points with no member at rest (or no theory) omitted")
     if notes:
         tdplot.note(ax, "\n".join(notes), loc="lower left")
-    return n_drop
+    return lim
 
 
 def collapse_figure(sets, out, power, ylabel, suptitle, ref_lines):
@@ -321,13 +336,15 @@ def collapse_figure(sets, out, power, ylabel, suptitle, ref_lines):
          r"(b) $\alpha$, $\gamma$ with the measured launch speed"),
     ]
     multi = len({ds.file_index for ds in sets}) > 1  # then legend labels name the file
+    lims = []
     for ax, (ak, gk, title) in zip(axes, panels):
-        collapse_panel(ax, sets, ak, gk, power, ref_lines, multi)
+        lims.append(collapse_panel(ax, sets, ak, gk, power, ref_lines, multi))
         ax.set_title(title)
-    # sharey: the union of both panels' ranges
-    lows, highs = zip(*(ax.get_ylim() for ax in axes))
-    axes[0].set_ylim(min(lows), max(highs))
-    log_axis_labels(axes[0], "y")
+    lims = [lim for lim in lims if lim]
+    if lims:  # sharey: the union of both panels' ranges
+        axes[0].set_ylim(min(lo for lo, _ in lims), max(hi for _, hi in lims))
+    for ax in axes:
+        log_axis_labels(ax)
     axes[0].set_ylabel(ylabel)
     handles, labels = axes[0].get_legend_handles_labels()
     h2, l2 = axes[1].get_legend_handles_labels()
@@ -339,7 +356,9 @@ def collapse_figure(sets, out, power, ylabel, suptitle, ref_lines):
                    borderaxespad=0.0, fontsize=8.5)
     fig.suptitle(suptitle, y=0.995, fontsize=11)
     fig.savefig(out, bbox_inches="tight")
+    ylim = axes[0].get_ylim()
     plt.close(fig)
+    return ylim
 
 
 def fig3(sets, beta, out):
@@ -347,7 +366,7 @@ def fig3(sets, beta, out):
     if beta is not None and np.isfinite(beta["mean"]):
         ref.append((beta["mean"], dict(color="0.45", lw=1.2, ls="--"),
                     rf"$N^{{-\bar\beta}}$, fitted $\bar\beta$ = {beta['mean']:.3f}"))
-    collapse_figure(sets, out, 1.0, r"$\tau_r' = (\tau_r - \gamma)/\alpha$",
+    return collapse_figure(sets, out, 1.0, r"$\tau_r' = (\tau_r - \gamma)/\alpha$",
                     r"Collapse of the rest time: $\tau_r' = (\tau_r - \gamma)/\alpha$ "
                     r"against $N$ (paper's Fig. 3)", ref)
 
@@ -361,7 +380,7 @@ def fig4(sets, beta, out):
         src = (r"$\bar\beta$ = " + f"{b:.3f}" + (rf" $\pm$ {sem:.3f}" if np.isfinite(sem) else "")
                + f", mean of {beta['n']} fitted per-set $\\beta$")
     ref = [(1.0, dict(color="black", lw=1.4, ls="-"), r"$1/N$")]
-    collapse_figure(sets, out, 1.0 / b, r"$[(\tau_r - \gamma)/\alpha]^{1/\beta}$",
+    return collapse_figure(sets, out, 1.0 / b, r"$[(\tau_r - \gamma)/\alpha]^{1/\beta}$",
                     r"Rest time rescaled with the fitted exponent (paper's Fig. 4): " + src, ref)
 
 

@@ -147,7 +147,8 @@ def require_attrs(attrs, keys, where, path):
 
 
 def require_columns(table, keys, where, path):
-    """Raise :class:`TdioError` if any of ``keys`` is not a column of ``table`` (group ``where``)."""
+    """Raise :class:`TdioError` if any of ``keys`` is not a column of ``table`` (group
+    ``where``)."""
     missing = [key for key in keys if key not in table]
     if missing:
         names = ", ".join(f"{where}/{key}" for key in missing)
@@ -259,20 +260,26 @@ def usable_beta(row):
 
 def combine_betas(results_list):
     """The paper's estimate over all data sets of all files: mean of the per-set betas and its
-    standard error (sample std / sqrt(n); NaN for a single set). Non-converged fits are left out.
-    Returns ``{"mean", "sem", "n", "betas", "n_skipped"}``."""
-    betas, skipped = [], 0
+    standard error (sample std / sqrt(n); for a single set, that set's fit error beta_err).
+    Non-converged fits are left out.
+    Returns ``{"mean", "sem", "n", "betas", "n_skipped", "sem_is_fit_error"}``."""
+    betas, errs, skipped = [], [], 0
     for res in results_list:
         for row in fit_rows(res):
             if usable_beta(row):
                 betas.append(float(row["beta"]))
+                errs.append(float(row.get("beta_err", float("nan"))))
             else:
                 skipped += 1
     arr = np.asarray(betas, dtype=float)
     n = arr.size
     mean = float(arr.mean()) if n else float("nan")
-    sem = float(arr.std(ddof=1) / np.sqrt(n)) if n > 1 else float("nan")
-    return {"mean": mean, "sem": sem, "n": n, "betas": arr, "n_skipped": skipped}
+    if n > 1:
+        sem = float(arr.std(ddof=1) / np.sqrt(n))
+    else:
+        sem = errs[0] if n == 1 else float("nan")
+    return {"mean": mean, "sem": sem, "n": n, "betas": arr, "n_skipped": skipped,
+            "sem_is_fit_error": n == 1}
 
 
 # --------------------------------------------------------------------------- CLI wrapper

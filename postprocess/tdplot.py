@@ -1,4 +1,7 @@
-"""tdplot -- shared look of the tapdecay figures (matplotlib, Agg backend: the scripts only write PNGs)."""
+"""tdplot -- shared look of the tapdecay figures.
+
+matplotlib with the Agg backend: the scripts only write PNGs.
+"""
 
 import re
 
@@ -53,6 +56,7 @@ _LABEL_SYMBOLS = [
     (r"\beps\s*=", r"$\\varepsilon$ = "),
     (r"\bA/d\s*=", r"$A/d$ = "),
     (r"\bmu\s*=", r"$\\mu$ = "),
+    (r"\bt_c\s*=", r"$t_c$ = "),
     (r"\bL/d\s*=", r"$L/d$ = "),
     (r"\bf\s*=", r"$f$ = "),
     (r"\bN\s*=", r"$N$ = "),

@@ -1,4 +1,4 @@
-"""Synthetic tapdecay HDF5 files that follow the documented schema exactly (see postprocess/README.md).
+"""Synthetic tapdecay HDF5 files that follow the documented schema (see postprocess/README.md).
 
 Run file: a bed launched at about (1 + eps) v_peak that bounces with an effective restitution
 eps_eff = eps**(N**beta), so E(t) decays geometrically, flight after flight; E = 0 in the first
@@ -29,7 +29,7 @@ THRESHOLD = 1e-5
 CASE_TOML = """[scene]
 kind = "column1d"
 n_particles = 5
-[material]
+[contact]
 restitution = 0.98
 [tap]
 frequency = 30.0
@@ -37,7 +37,7 @@ amplitude_over_d = 2.0
 """
 
 
-# ------------------------------------------------------------------ theory (self-consistent / printed)
+# ------------------------------------------------------------------ theory
 
 def theory(eps, v0, n, threshold=THRESHOLD, printed=False):
     """alpha, gamma, tau_r of Eq. 5/7/15 for launch speed v0; printed=True drops the 2 in Eq. 12."""
@@ -123,7 +123,9 @@ def write_run(path, n=5, eps=0.98, ad=2.0, beta=0.84, at_rest=True, drop=None, s
         contact_time=TC, dt=TC / 50, threshold=THRESHOLD, collisions_pp=np.int64(1234 * n),
         collisions_pw=np.int64(456), steps_taken=np.int64(10 ** 6), steps_plain=np.int64(10 ** 8),
         wall_time_s=0.5, theory_tau_r=th[2], theory_tau_r_printed=thp[2],
-        theory_tau_r_launch=thl[2])
+        theory_tau_r_launch=thl[2],
+        # written by the C++ side beyond the documented schema
+        amplitude_over_d=ad, contact_steps=np.int64(10 ** 5), relax_steps=np.int64(10 ** 4))
     with h5py.File(path, "w") as f:
         f.attrs["tapdecay_version"] = "0.1.0-synthetic"
         f.attrs["case"] = CASE_TOML
@@ -159,7 +161,8 @@ def _tau_model(n, a, b, c):
 
 
 def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, noise=0.015,
-                  fits=True, drop=None, seed=7, swept="scene.n_particles,material.restitution,"
+                  gamma_factor=0.97, all_failed=True,
+                  fits=True, drop=None, seed=7, swept="scene.n_particles,contact.restitution,"
                                                    "tap.amplitude_over_d"):
     """Write a results.h5; returns the per-set fit rows (dicts). ``drop`` deletes paths."""
     rng = np.random.default_rng(seed)
@@ -167,14 +170,17 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
                             "restitution", "amplitude_over_d", "frequency", "diameter",
                             "gravity", "threshold", "v_peak", "tau_r", "launch_velocity", "e0",
                             "e_max", "wall_time_s", "collisions_pp", "collisions_pw",
-                            "steps_taken", "steps_plain")}
+                            "steps_taken", "steps_plain", "scene.n_particles",
+                            "contact.restitution", "tap.amplitude_over_d")}
     pts = {k: [] for k in ("point", "set", "n_members", "n_at_rest", "n_particles", "restitution",
                            "amplitude_over_d", "frequency", "diameter", "gravity", "threshold",
                            "v_peak", "tau_r_mean", "tau_r_std", "tau_r_sem",
                            "launch_velocity_mean", "launch_velocity_std", "e_max_over_e0_mean",
                            "theory_alpha", "theory_gamma", "theory_tau_r",
                            "theory_tau_r_printed", "theory_alpha_launch",
-                           "theory_gamma_launch", "theory_tau_r_launch")}
+                           "theory_gamma_launch", "theory_tau_r_launch",
+                           # the C++ side also writes each swept key (other than N) as a column
+                           "contact.restitution", "tap.amplitude_over_d")}
     point = 0
     for s, (eps, ad) in enumerate(sets):
         amp = ad * D
@@ -185,14 +191,20 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
             for m in range(members):
                 vl = (1 + eps) * v_peak * (1 - 0.03 / n) * (1 + 0.002 * rng.standard_normal())
                 al, gl, _ = theory(eps, vl, n)
-                tau = (0.6 * al / n ** beta + 0.97 * gl) * (1 + noise * rng.standard_normal())
+                tau = (0.6 * al / n ** beta + gamma_factor * gl)
+                tau *= 1 + noise * rng.standard_normal()
                 status, msg = "at_rest", ""
                 if s == 0 and n == ns[-1] and m == members - 1:
                     status, msg, tau = "not_at_rest", "t_max reached", math.nan
                 if s == 1 and n == ns[0] and m == 0:
                     status, msg, tau = "failed", "synthetic failure", math.nan
+                if all_failed and s == 2 and n == ns[1]:
+                    status, msg, tau = "failed", "synthetic failure of a whole point", math.nan
                 e0 = 0.5 * n * MASS * v_peak ** 2
                 e_max = 0.5 * n * MASS * vl ** 2
+                runs["scene.n_particles"].append(n)
+                runs["contact.restitution"].append(eps)
+                runs["tap.amplitude_over_d"].append(ad)
                 runs["point"].append(point)
                 runs["member"].append(m)
                 runs["status"].append(status)
@@ -213,22 +225,31 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
                     launches.append(vl)
                     emax.append(e_max / e0)
             taus = np.array(taus)
+            # as the C++ sweep aggregates: std NaN without at-rest members, 0 with one
             tmean = taus.mean() if taus.size else math.nan
-            tstd = taus.std(ddof=1) if taus.size > 1 else 0.0
-            vmean = float(np.mean(launches))
+            tstd = taus.std(ddof=1) if taus.size > 1 else (0.0 if taus.size else math.nan)
+            vmean = float(np.mean(launches)) if launches else math.nan
             th = theory(eps, v_peak, n)
             thp = theory(eps, v_peak, n, printed=True)
             thl = theory(eps, vmean, n)
+            n_col, eps_col, ad_col = n, eps, ad
+            if not launches:  # every member failed: the C++ side knows no parameters
+                th = thp = thl = (math.nan,) * 3
+                n_col = eps_col = ad_col = math.nan
+            pts["contact.restitution"].append(eps)
+            pts["tap.amplitude_over_d"].append(ad)
             for key, val in (("point", point), ("set", s), ("n_members", members),
-                             ("n_at_rest", n_rest), ("n_particles", n), ("restitution", eps),
-                             ("amplitude_over_d", ad), ("frequency", FREQ), ("diameter", D),
+                             ("n_at_rest", n_rest), ("n_particles", n_col),
+                             ("restitution", eps_col), ("amplitude_over_d", ad_col),
+                             ("frequency", FREQ), ("diameter", D),
                              ("gravity", G), ("threshold", THRESHOLD), ("v_peak", v_peak),
                              ("tau_r_mean", tmean), ("tau_r_std", tstd),
-                             ("tau_r_sem", tstd / math.sqrt(max(taus.size, 1))),
+                             ("tau_r_sem",
+                              tstd / math.sqrt(taus.size) if taus.size else math.nan),
                              ("launch_velocity_mean", vmean),
                              ("launch_velocity_std", float(np.std(launches, ddof=1))
                               if len(launches) > 1 else 0.0),
-                             ("e_max_over_e0_mean", float(np.mean(emax))),
+                             ("e_max_over_e0_mean", float(np.mean(emax)) if emax else math.nan),
                              ("theory_alpha", th[0]), ("theory_gamma", th[1]),
                              ("theory_tau_r", th[2]), ("theory_tau_r_printed", thp[2]),
                              ("theory_alpha_launch", thl[0]), ("theory_gamma_launch", thl[1]),
@@ -244,7 +265,8 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
         sel = (P["set"] == s) & np.isfinite(P["tau_r_mean"])
         n = P["n_particles"][sel]
         y = P["tau_r_mean"][sel]
-        sig = np.where(P["tau_r_sem"][sel] > 0, P["tau_r_sem"][sel], 0.02 * y)
+        sem = np.nan_to_num(P["tau_r_sem"][sel])
+        sig = np.hypot(sem, 0.005 * y)
         p0 = (y[0] - y[-1], 1.0, y[-1])
         popt, pcov = curve_fit(_tau_model, n, y, p0=p0, sigma=sig, absolute_sigma=True,
                                maxfev=20000)
@@ -302,7 +324,8 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
                 else:
                     g[key] = np.array(vals, dtype=np.float64)
             g.attrs["beta_mean"] = float(betas.mean())
-            g.attrs["beta_sem"] = float(betas.std(ddof=1) / math.sqrt(betas.size))
+            g.attrs["beta_sem"] = (float(betas.std(ddof=1) / math.sqrt(betas.size))
+                                   if betas.size > 1 else math.nan)
             g.attrs["beta_joint"] = beta_joint
             g.attrs["beta_joint_err"] = beta_joint_err
             g.attrs["paper_beta"] = 0.84

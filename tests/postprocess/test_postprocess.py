@@ -330,6 +330,20 @@ class TestLibrary(unittest.TestCase):
         np.testing.assert_allclose(y[:2], [0.75, 0.25])
         np.testing.assert_allclose(yerr[:2], [0.05, 0.05])
 
+    def test_collapse_panels_show_every_point(self):
+        # Both panels share one y axis: its range must hold the points of both (regression: the
+        # second panel's range used to replace the first's).
+        res = self.tdio.read_results(self.res, points=(), fits=())
+        sets = self.ps.build_sets([res], ["r"])
+        beta = dict(self.tdio.combine_betas([res]), source="fits")
+        out = os.path.join(self._tmp.name, "fig4.png")
+        lo, hi = self.ps.fig4(sets, beta, out)
+        for ak, gk in (("theory_alpha", "theory_gamma"),
+                       ("theory_alpha_launch", "theory_gamma_launch")):
+            for ds in sets:
+                _, y, _, pos, _, _ = self.ps.rescaled(ds, ak, gk, 1.0 / beta["mean"])
+                self.assertTrue(np.all((y[pos] > lo) & (y[pos] < hi)), f"{ak}: {y[pos]}")
+
     def test_fmt_pm(self):
         bt = importlib.import_module("beta_table")
         self.assertEqual(bt.fmt_pm(0.8437, 0.0123), "0.844 +- 0.012")

@@ -70,6 +70,18 @@ struct TapResult {
   std::vector<double> rest_z, final_z, final_v;
 };
 
+// One velocity-Verlet step of any scene, t -> t + dt, with the base at its state at t + dt. Returns the
+// contacts found; sum_v2, sum_z, sum_v receive the sums the energies need.
+template <class Scene>
+ContactSweep verlet_step(Scene& s, const BaseState& base_next, double dt, double& sum_v2,
+                         double& sum_z, double& sum_v) {
+  const double h = 0.5 * dt;
+  s.kick_drift(h, dt);
+  ContactSweep c = s.compute_forces(base_next);
+  s.kick(h, sum_v2, sum_z, sum_v);
+  return c;
+}
+
 template <class Scene>
 class TapRun {
  public:
@@ -96,13 +108,8 @@ class TapRun {
             elastic - r_.rest_elastic};
   }
 
-  // One velocity-Verlet step at time t -> t + dt with the base at its state at t + dt.
   ContactSweep step(const BaseState& base_next, double& sum_v2, double& sum_z, double& sum_v) {
-    const double h = 0.5 * p_.dt;
-    s_.kick_drift(h, p_.dt);
-    ContactSweep c = s_.compute_forces(base_next);
-    s_.kick(h, sum_v2, sum_z, sum_v);
-    return c;
+    return verlet_step(s_, base_next, p_.dt, sum_v2, sum_z, sum_v);
   }
 
   void relax() {
@@ -200,8 +207,14 @@ class TapRun {
     const double threshold = p_.rest_threshold * r_.e0;
     const std::int64_t max_step = static_cast<std::int64_t>(std::ceil(p_.max_time / dt));
 
-    if (tap_.initial_bed_velocity() != 0.0) s_.set_velocities(tap_.initial_bed_velocity());
-    ContactSweep c = s_.compute_forces(base_at(0.0));
+    BaseState base0 = base_at(0.0);
+    if (tap_.initial_bed_velocity() != 0.0) {
+      // A prescribed launch: the bed leaves the base with v0 at t = 0, so the base contact it rests
+      // in carries no dashpot force at that instant (as if the base moved with it).
+      s_.set_velocities(tap_.initial_bed_velocity());
+      base0.velocity = tap_.initial_bed_velocity();
+    }
+    ContactSweep c = s_.compute_forces(base0);
     double sum_v2 = 0.0, sum_z = 0.0, sum_v = 0.0;
     s_.sums(sum_v2, sum_z, sum_v);
     Energy e = energy(sum_v2, sum_z, c.elastic_energy);
