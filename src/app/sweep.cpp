@@ -127,7 +127,13 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
         }
       }
     } else {
+      // Every member failed: place the point by its swept values where they name these columns.
       pt.n_particles = pt.restitution = pt.amplitude_over_d = std::nan("");
+      for (std::size_t k = 0; k < keys.size(); ++k) {
+        if (keys[k] == kNKey) pt.n_particles = as_number(pt.swept[k]);
+        if (keys[k] == "contact.restitution") pt.restitution = as_number(pt.swept[k]);
+        if (keys[k] == "tap.amplitude_over_d") pt.amplitude_over_d = as_number(pt.swept[k]);
+      }
     }
     points.push_back(pt);
   }

@@ -36,6 +36,8 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
     std::fprintf(stderr, "note: %s has a [sweep.vary] section; `tapdecay run` ignores it "
                  "(use `tapdecay sweep`).\n", file.c_str());
   const core::Case one = c.without_sweep();
+  for (const auto& w : dem::dem_parameters(one).warnings)
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressPrinter progress;
   app::RunOptions opt;
   if (one.boolean("output.write_file")) opt.file = app::run_file_path(one);

@@ -111,10 +111,20 @@ void Column1D::advance_ballistic(double tau) {
 }
 
 double Column1D::stability_limit() const {
+  // Velocity-Verlet with the dashpot on the half-step velocity is, per mode, the leapfrog map
+  // v' = (1 - h gamma) v - h omega^2 x, x' = x + h v', with trace 2 - h^2 omega^2 - h gamma and
+  // determinant 1 - h gamma: stable iff h^2 omega^2 + 2 h gamma <= 4, i.e.
+  // h <= (sqrt(gamma^2 + 4 omega^2) - gamma)/omega^2 (2/omega without damping). omega^2 and gamma
+  // are bounded by the largest row sums of |K|/m and |C|/m (Gershgorin) over the chain.
   const double k_pp = law_.pair.stiffness, k_w = law_.wall.stiffness;
-  double row = k_w;  // N = 1: the wall spring alone
-  if (z_.size() > 1) row = std::max(k_w + 2.0 * k_pp, 4.0 * k_pp);
-  return 2.0 / std::sqrt(row / mass_);
+  const double c_pp = law_.pair.damping, c_w = law_.wall.damping;
+  double k_row = k_w, c_row = c_w;  // N = 1: the wall contact alone
+  if (z_.size() > 1) {
+    k_row = std::max(k_w + 2.0 * k_pp, 4.0 * k_pp);
+    c_row = std::max(c_w + 2.0 * c_pp, 4.0 * c_pp);
+  }
+  const double w2 = k_row / mass_, gamma = c_row / mass_;
+  return (std::sqrt(gamma * gamma + 4.0 * w2) - gamma) / w2;
 }
 
 std::string Column1D::describe_contact(int index) const {

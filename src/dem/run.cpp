@@ -52,6 +52,10 @@ DemParameters dem_parameters(const core::Case& c) {
         << "); the paper uses 0.02. Set integrator.allow_unstable = true to run anyway.";
     throw InputError({msg.str()});
   }
+  if (p.dt > 0.1 * p.contact_time)
+    p.warnings.push_back(
+        "integrator.dt_over_tc > 0.1: a contact is resolved by fewer than 10 steps; the restitution "
+        "is then off by percent and some collisions gain energy (docs/model.md)");
   return p;
 }
 

@@ -167,11 +167,46 @@ TEST(Contact, NewtonsThirdLawHoldsForAnyOverlapsAndVelocities) {
 }
 
 TEST(Contact, StabilityLimitIsTheGershgorinBoundOfTheChain) {
-  // omega_max^2 <= max row sum of |K|/m; interior row 4 k_pp / m = 2 (pi^2 + ln^2 eps)/t_c^2.
-  const double m = sphere_mass(kD, kRho), eps = 0.9;
-  Column1D c(5, kD, m, 9.81, law(m, eps, eps));
-  const double w2 = 2.0 * (std::pow(std::numbers::pi, 2) + std::pow(std::log(eps), 2)) / (kTc * kTc);
-  EXPECT_NEAR(c.stability_limit(), 2.0 / std::sqrt(w2), 1e-12 * kTc);
+  // Interior row: omega^2 = 4 k_pp/m = 2 (pi^2 + ln^2 eps)/t_c^2, gamma = 4 zeta_pp/m = -4 ln eps/t_c;
+  // h_max = (sqrt(gamma^2 + 4 omega^2) - gamma)/omega^2, and 2/omega for eps = 1.
+  const double m = sphere_mass(kD, kRho);
+  for (double eps : {1.0, 0.9, 0.1}) {
+    Column1D c(5, kD, m, 9.81, law(m, eps, eps));
+    const double l = std::log(eps);
+    const double w2 = 2.0 * (std::pow(std::numbers::pi, 2) + l * l) / (kTc * kTc);
+    const double gamma = -4.0 * l / kTc;
+    EXPECT_NEAR(c.stability_limit(), (std::sqrt(gamma * gamma + 4 * w2) - gamma) / w2, 1e-12 * kTc);
+  }
+  Column1D elastic(5, kD, m, 9.81, law(m, 1.0, 1.0));
+  EXPECT_NEAR(elastic.stability_limit(), std::sqrt(2.0) / std::numbers::pi * kTc, 1e-12 * kTc);
+}
+
+TEST(Contact, TheLimitIsSharpForAPersistentContact) {
+  // A ball pressed into the base by a strong gravity (equilibrium overlap 1e-6 m) and displaced by
+  // 1e-9 m stays in contact: a linear damped oscillator. Just below the limit the displacement stays
+  // bounded, just above it grows without bound.
+  const double m = sphere_mass(kD, kRho);
+  for (double eps : {1.0, 0.3}) {
+    const auto l = law(m, eps, eps);
+    const double g = l.wall.stiffness * 1e-6 / m;
+    const double h_max = Column1D(1, kD, m, g, l).stability_limit();
+    for (double f : {0.99, 1.01}) {
+      Column1D c(1, kD, m, g, l);
+      const double z_eq = 0.5 * kD - 1e-6;
+      c.z()[0] = z_eq + 1e-9;
+      c.compute_forces({});
+      double s2, sz, sv, amp = 0;
+      for (int k = 0; k < 20000 && amp < 1e-7; ++k) {
+        verlet_step(c, {}, f * h_max, s2, sz, sv);
+        amp = std::max(amp, std::abs(c.z()[0] - z_eq));
+      }
+      if (f < 1) {
+        EXPECT_LT(amp, 1e-8) << "eps " << eps;
+      } else {
+        EXPECT_GE(amp, 1e-7) << "eps " << eps;
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -96,8 +96,8 @@ class Column1D {
   // step by step under gravity alone, exactly).
   void advance_ballistic(double tau);
 
-  // Largest stable dt of velocity-Verlet for these contacts: 2/omega_max, omega_max^2 bounded by the
-  // largest row sum of |K|/m (Gershgorin) over the chain of springs.
+  // Largest stable dt of velocity-Verlet for these springs and dashpots (see the .cpp for the
+  // derivation); 2/omega_max without damping.
   double stability_limit() const;
 
   // Finds a non-finite or overlapping particle for a diagnostic; empty if the state is sane.

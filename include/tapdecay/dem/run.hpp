@@ -2,7 +2,9 @@
 // list (std::variant + std::visit), so that no virtual call happens per contact.
 #pragma once
 
+#include <string>
 #include <variant>
+#include <vector>
 
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/dem/column1d.hpp"
@@ -21,6 +23,7 @@ struct DemParameters {
   LinearSpringDashpot law;
   std::string waveform;
   bool allow_unstable;
+  std::vector<std::string> warnings;  // accepted but questionable settings, for the user
 };
 
 // Reads and cross-checks the parameters (dt against the stability limit). Throws InputError.

@@ -1,0 +1,4 @@
+# Benchmarks (bench/README.md). Not tests: nothing here is registered with ctest. One small program,
+# so the default build stays fast; configure with -DTAPDECAY_BENCH=OFF to skip it altogether.
+add_executable(tapdecay_dt_study dt_study.cpp)
+target_link_libraries(tapdecay_dt_study PRIVATE tapdecay_app tapdecay_warnings)
