@@ -197,7 +197,7 @@ TauRun tau_run(int n, double eps, double dt_over_tc, double shift) {
 
 struct Options {
   std::string out;
-  int phases = 16;
+  int phases = 256;
   int members = 5;
   int jobs = 0;
   bool quick = false;

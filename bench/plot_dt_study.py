@@ -173,7 +173,7 @@ def main():
                  f"(t_c = {d['contact_time']} s)", fontsize=11)
     fig.tight_layout()
     png = os.path.join(a.out, "dt_study.png")
-    fig.savefig(png, dpi=110)
+    fig.savefig(png, dpi=80)
     size = os.path.getsize(png)
     md.append(f"Figure: `{png}` ({size / 1024:.0f} kB).")
     if a.copy_figure:

@@ -175,6 +175,39 @@ SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<Swe
     f.n_points = static_cast<int>(data.n.size());
     f.alpha = f.beta = f.gamma = f.alpha_err = f.beta_err = f.gamma_err = f.reduced_chi2 =
         std::nan("");
+    f.gamma_theory = rows.front()->theory_gamma;
+    f.gamma_launch = rows.front()->theory_gamma_launch;
+    // With the launch speed measured per point, gamma_launch varies slightly with N; the set uses the
+    // mean over its points.
+    {
+      double sum = 0;
+      int cnt = 0;
+      for (const auto* p : rows)
+        if (std::isfinite(p->theory_gamma_launch) && p->theory_gamma_launch > 0) {
+          sum += p->theory_gamma_launch;
+          ++cnt;
+        }
+      f.gamma_launch = cnt ? sum / cnt : std::nan("");
+    }
+    f.beta_gamma_theory = f.beta_gamma_theory_err = f.beta_gamma_launch = f.beta_gamma_launch_err =
+        std::nan("");
+    auto fixed_gamma_fit = [&](double gamma, double& beta, double& beta_err) {
+      if (!(std::isfinite(gamma) && data.n.size() >= 3)) return;
+      try {
+        Eigen::VectorXd p0(2);
+        p0 << std::max(data.tau.front() - gamma, 1e-3), 1.0;
+        const auto r = theory::least_squares(
+            [gamma](double n, const Eigen::VectorXd& p) { return p[0] / std::pow(n, p[1]) + gamma; },
+            data.n, data.tau, data.sigma, p0);
+        if (r.converged) {
+          beta = r.params[1];
+          beta_err = r.std_errors[1];
+        }
+      } catch (const std::exception&) {
+      }
+    };
+    fixed_gamma_fit(f.gamma_theory, f.beta_gamma_theory, f.beta_gamma_theory_err);
+    fixed_gamma_fit(f.gamma_launch, f.beta_gamma_launch, f.beta_gamma_launch_err);
     if (data.n.size() >= 4) {
       try {
         const auto r = theory::fit_rest_time(data.n, data.tau, data.sigma);
@@ -190,6 +223,20 @@ SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<Swe
     }
     fits.sets.push_back(f);
   }
+  auto mean_of_column = [&](double SweepFitRow::*col, double& mean, double& sem) {
+    std::vector<double> v;
+    for (const auto& f : fits.sets)
+      if (std::isfinite(f.*col)) v.push_back(f.*col);
+    mean = sem = std::nan("");
+    if (v.empty()) return;
+    const auto m = theory::mean_of(v);
+    mean = m.mean;
+    sem = m.sem;
+  };
+  mean_of_column(&SweepFitRow::beta_gamma_theory, fits.beta_gamma_theory_mean,
+                 fits.beta_gamma_theory_sem);
+  mean_of_column(&SweepFitRow::beta_gamma_launch, fits.beta_gamma_launch_mean,
+                 fits.beta_gamma_launch_sem);
   std::vector<double> betas;
   for (const auto& f : fits.sets)
     if (f.converged && std::isfinite(f.beta)) betas.push_back(f.beta);
@@ -224,6 +271,12 @@ std::string format_fits(const SweepFits& fits) {
                    std::count_if(fits.sets.begin(), fits.sets.end(),
                                  [](const SweepFitRow& f) { return f.converged; }),
                    fits.beta_mean, fits.beta_sem, fits.beta_joint, fits.beta_joint_err);
+  s += fmt::format("beta with gamma held at the theory's 4 pi f A/g (Eq. 7), mean over sets: {:.4f} ± "
+                   "{:.4f}\n",
+                   fits.beta_gamma_theory_mean, fits.beta_gamma_theory_sem);
+  s += fmt::format("beta with gamma held at 2 v_launch/g (measured launch), mean over sets: {:.4f} ± "
+                   "{:.4f}\n",
+                   fits.beta_gamma_launch_mean, fits.beta_gamma_launch_sem);
   s += "paper (Windows-Yule et al. 2017): beta = 0.84 ± 0.01; theory: beta = 1\n";
   return s;
 }
@@ -359,7 +412,17 @@ void write_results(const std::filesystem::path& folder, const core::Case& c,
       TD_FIT_COLUMN(gamma);
       TD_FIT_COLUMN(gamma_err);
       TD_FIT_COLUMN(reduced_chi2);
+      TD_FIT_COLUMN(gamma_theory);
+      TD_FIT_COLUMN(beta_gamma_theory);
+      TD_FIT_COLUMN(beta_gamma_theory_err);
+      TD_FIT_COLUMN(gamma_launch);
+      TD_FIT_COLUMN(beta_gamma_launch);
+      TD_FIT_COLUMN(beta_gamma_launch_err);
 #undef TD_FIT_COLUMN
+      fits.attr("beta_gamma_theory_mean", res.fits.beta_gamma_theory_mean);
+      fits.attr("beta_gamma_theory_sem", res.fits.beta_gamma_theory_sem);
+      fits.attr("beta_gamma_launch_mean", res.fits.beta_gamma_launch_mean);
+      fits.attr("beta_gamma_launch_sem", res.fits.beta_gamma_launch_sem);
       fits.attr("beta_mean", res.fits.beta_mean);
       fits.attr("beta_sem", res.fits.beta_sem);
       fits.attr("beta_joint", res.fits.beta_joint);

@@ -46,11 +46,17 @@ struct SweepFitRow {
   double reduced_chi2 = 0;
   int n_points = 0;
   bool converged = false;
+  // Eq. 5 with gamma held at the theory's value (Eq. 7: launch at v_peak) and at the launch-corrected
+  // 2 v_launch/g, alpha and beta free: how the paper's model fixes gamma.
+  double gamma_theory = 0, beta_gamma_theory = 0, beta_gamma_theory_err = 0;
+  double gamma_launch = 0, beta_gamma_launch = 0, beta_gamma_launch_err = 0;
 };
 
 struct SweepFits {
   std::vector<SweepFitRow> sets;
   double beta_mean = 0, beta_sem = 0, beta_joint = 0, beta_joint_err = 0;
+  double beta_gamma_theory_mean = 0, beta_gamma_theory_sem = 0;
+  double beta_gamma_launch_mean = 0, beta_gamma_launch_sem = 0;
   bool valid = false;
 };
 
