@@ -197,6 +197,7 @@ RunRecord run_case(const core::Case& c, const RunOptions& options) {
       std::filesystem::remove(part, ec);
       throw;
     }
+    return rec;  // wall_time_s as stored in the file
   }
   rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return rec;

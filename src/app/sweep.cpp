@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <set>
 #include <thread>
 
 #include <fmt/format.h>
@@ -484,6 +485,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   const std::size_t n_points = spec.point_count();
   const std::size_t members = static_cast<std::size_t>(spec.ensemble);
   std::vector<core::Case> cases;
+  std::set<std::string> warnings;
   const core::Case base = c.without_sweep();
   for (std::size_t p = 0; p < n_points; ++p) {
     std::vector<core::Value> swept;
@@ -504,7 +506,8 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
         run = run.with("tap.amplitude_relative_shift",
                        point.real("tap.amplitude_relative_shift") +
                            static_cast<double>(m) * spec.perturbation);
-      dem::dem_parameters(run);  // validates the combination (e.g. the stability limit)
+      // Validates the combination (e.g. the stability limit) before anything runs.
+      for (const auto& w : dem::dem_parameters(run).warnings) warnings.insert(w);
       SweepRunRow row;
       row.point = p;
       row.member = m;
@@ -514,6 +517,8 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
       cases.push_back(run);
     }
   }
+
+  for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
 
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(spec.jobs);
   if (jobs <= 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -207,7 +207,8 @@ int main(int argc, char** argv) {
     if (*th) return cmd_theory(file, sets, n_list, launch_factor);
     if (*check) {
       const auto c = load(file, sets);
-      tapdecay::dem::dem_parameters(c.without_sweep());
+      for (const auto& w : tapdecay::dem::dem_parameters(c.without_sweep()).warnings)
+        std::fprintf(stderr, "warning: %s\n", w.c_str());
       std::printf("%s", c.to_toml().c_str());
       return tapdecay::kExitOk;
     }

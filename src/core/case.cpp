@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -145,7 +146,12 @@ struct Loader {
 
   void set_vary(const std::string& key, const toml::value& v) {
     const KeySpec* spec = find_key(key);
-    if (!spec || key.starts_with("sweep.")) {
+    if (key.starts_with("sweep.")) {
+      problems.push_back("sweep.vary: '" + key + "'" + where +
+                         " cannot be swept: the keys of [sweep] configure the sweep itself");
+      return;
+    }
+    if (!spec) {
       problems.push_back("sweep.vary: unknown key '" + key + "'" + where + "; did you mean '" +
                          nearest_key(key) + "'?");
       return;
@@ -170,6 +176,22 @@ struct Loader {
     vary[key] = std::move(list);
   }
 
+  // [sweep.vary] holds key = [values] with the key quoted ("scene.n_particles") or dotted
+  // (scene.n_particles, which TOML reads as nested tables): both name the same key.
+  void walk_vary(const toml::value& table, const std::string& prefix) {
+    std::vector<std::string> keys;
+    for (const auto& [k, _] : table.as_table()) keys.push_back(k);
+    std::sort(keys.begin(), keys.end());
+    for (const auto& k : keys) {
+      const toml::value& v = table.as_table().at(k);
+      const std::string path = prefix.empty() ? k : prefix + "." + k;
+      if (v.is_table())
+        walk_vary(v, path);
+      else
+        set_vary(path, v);
+    }
+  }
+
   void walk(const toml::value& table, const std::string& prefix) {
     std::vector<std::string> keys;
     for (const auto& [k, _] : table.as_table()) keys.push_back(k);
@@ -182,10 +204,7 @@ struct Loader {
           problems.push_back("sweep.vary: expected a table of key = [values]");
           continue;
         }
-        std::vector<std::string> vk;
-        for (const auto& [kk, _] : v.as_table()) vk.push_back(kk);
-        std::sort(vk.begin(), vk.end());
-        for (const auto& kk : vk) set_vary(kk, v.as_table().at(kk));
+        walk_vary(v, "");
       } else if (v.is_table()) {
         walk(v, path);
       } else {
@@ -240,8 +259,23 @@ std::string format_value(const Value& v) {
     std::string operator()(const std::string& s) const {
       std::string out = "\"";
       for (char ch : s) {
-        if (ch == '"' || ch == '\\') out += '\\';
-        out += ch;
+        const auto u = static_cast<unsigned char>(ch);
+        if (ch == '"' || ch == '\\') {
+          out += '\\';
+          out += ch;
+        } else if (ch == '\n') {
+          out += "\\n";
+        } else if (ch == '\t') {
+          out += "\\t";
+        } else if (ch == '\r') {
+          out += "\\r";
+        } else if (u < 0x20 || u == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", u);
+          out += buf;
+        } else {
+          out += ch;
+        }
       }
       return out + "\"";
     }
@@ -254,15 +288,18 @@ std::string KeySpec::allowed() const {
     case Type::boolean: return "true or false";
     case Type::string: {
       if (choices.empty()) return "any string";
-      std::string s = "one of ";
+      std::string s = "one of: ";
       for (std::size_t i = 0; i < choices.size(); ++i) s += (i ? ", " : "") + std::string(choices[i]);
       return s;
     }
     case Type::integer:
     case Type::real: {
       auto num = [&](double x) {
-        return type == Type::integer && std::isfinite(x) ? std::to_string(static_cast<long long>(x))
-                                                         : fmt_real(x);
+        if (type == Type::integer && std::isfinite(x))
+          return std::to_string(static_cast<long long>(x));
+        std::string t = fmt_real(x);
+        if (t.size() > 2 && t.ends_with(".0")) t.resize(t.size() - 2);  // "(0, 1]", not "(0.0, 1.0]"
+        return t;
       };
       return std::string(min_exclusive ? "(" : "[") + num(min) + ", " + num(max) +
              (max_exclusive ? ")" : "]") + (type == Type::integer ? " (integer)" : "");
@@ -377,9 +414,18 @@ Case Case::with(std::string_view path, const Value& v) const {
 }
 
 Case Case::without_sweep() const {
+  // What one run of a sweep runs: the [sweep] keys back at their defaults, so that a run's resolved
+  // case (and the reuse of its file) does not depend on how the sweep around it is configured.
   Case c = *this;
   c.sweep_ = SweepSpec{};
-  c.sweep_.ensemble = 1;
+  for (const auto& spec : schema())
+    if (spec.path.starts_with("sweep.")) {
+      c.values_[std::string(spec.path)] = spec.default_value;
+      c.explicit_.erase(std::string(spec.path));
+    }
+  c.sweep_.ensemble = std::get<std::int64_t>(c.values_.at("sweep.ensemble"));
+  c.sweep_.perturbation = std::get<double>(c.values_.at("sweep.perturbation"));
+  c.sweep_.jobs = std::get<std::int64_t>(c.values_.at("sweep.jobs"));
   return c;
 }
 
@@ -393,8 +439,13 @@ std::string Case::to_toml() const {
       out << (section.empty() ? "" : "\n") << "[" << sec << "]\n";
       section = sec;
     }
-    out << spec.path.substr(dot + 1) << " = " << format_value(values_.at(std::string(spec.path)))
-        << "\n";
+    const std::string line = std::string(spec.path.substr(dot + 1)) + " = " +
+                             format_value(values_.at(std::string(spec.path)));
+    // A derived default stays derived when the text is read back (eps_w keeps following eps).
+    if (!spec.default_from.empty() && !explicit_.count(spec.path))
+      out << "# " << line << "  (follows " << spec.default_from << ")\n";
+    else
+      out << line << "\n";
   }
   if (!sweep_.axes.empty()) {
     out << "\n[sweep.vary]\n";

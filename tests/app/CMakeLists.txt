@@ -1,1 +1,6 @@
+tapdecay_test(app_sweep_test SOURCES test_run_sweep.cpp test_app_regressions.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
+
+tapdecay_test(cli_test SOURCES test_cli.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
+target_compile_definitions(cli_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(cli_test tapdecay)
 

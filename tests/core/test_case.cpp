@@ -137,7 +137,7 @@ TEST(CaseRange, OutOfRangeNamesKeyValueAndAllowedInterval) {
   EXPECT_TRUE(contains(zero, "contact.restitution"));
   EXPECT_TRUE(contains(zero, allowed("contact.restitution")));
   // The interval is open at 0 and closed at 1 (the exact number format is checked in
-  // test_case_known_bugs.cpp).
+  // test_case_regressions.cpp).
   const std::string a = allowed("contact.restitution");
   ASSERT_FALSE(a.empty());
   EXPECT_EQ(a.front(), '(');

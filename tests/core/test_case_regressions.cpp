@@ -1,5 +1,4 @@
-// Case-loader behaviour that the documentation promises and the code does not deliver (yet). Not in
-// the CMake list: each test here fails for the reason in its comment; enable it once src/ is fixed.
+// Regression tests for case-loader bugs found and fixed in issue #2 (each comment says which).
 #include <gtest/gtest.h>
 
 #include <string>
