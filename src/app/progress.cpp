@@ -8,14 +8,19 @@
 namespace tapdecay::app {
 
 ProgressPrinter::ProgressPrinter(std::FILE* out, double line_interval_s)
-    : out_(out), tty_(isatty(fileno(out)) != 0), line_interval_s_(line_interval_s),
+    : out_(out),
+      tty_(isatty(fileno(out)) != 0),
+      line_interval_s_(line_interval_s),
       last_line_(std::chrono::steady_clock::now()) {}
 
-ProgressPrinter::~ProgressPrinter() { done(); }
+ProgressPrinter::~ProgressPrinter() {
+  done();
+}
 
 void ProgressPrinter::progress(double t, double energy_over_e0, double threshold) {
-  const double frac =
-      energy_over_e0 > 0 ? std::clamp(std::log(energy_over_e0) / std::log(threshold), 0.0, 1.0) : 1.0;
+  const double frac = energy_over_e0 > 0
+                          ? std::clamp(std::log(energy_over_e0) / std::log(threshold), 0.0, 1.0)
+                          : 1.0;
   if (tty_) {
     constexpr int width = 30;
     const int filled = static_cast<int>(frac * width);

@@ -27,9 +27,16 @@ class SeriesWriter final : public dem::Observer {
  public:
   SeriesWriter(io::File& f, int n, bool trajectories, dem::Observer* forward)
       : series_(f.create_group("series")),
-        time_(series_, "time"), energy_(series_, "energy"), kinetic_(series_, "kinetic"),
-        grav_(series_, "gravitational"), elastic_(series_, "elastic"), zcm_(series_, "z_cm"),
-        vcm_(series_, "v_cm"), contacts_(series_, "contacts"), n_(n), forward_(forward) {
+        time_(series_, "time"),
+        energy_(series_, "energy"),
+        kinetic_(series_, "kinetic"),
+        grav_(series_, "gravitational"),
+        elastic_(series_, "elastic"),
+        zcm_(series_, "z_cm"),
+        vcm_(series_, "v_cm"),
+        contacts_(series_, "contacts"),
+        n_(n),
+        forward_(forward) {
     if (trajectories) traj_ = std::make_unique<io::Group>(f.create_group("trajectories"));
   }
   void sample(const dem::Sample& s) override {
@@ -98,14 +105,15 @@ RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const de
   rec.steps_plain = r.steps_plain;
   rec.contact_steps = r.contact_steps;
   rec.relax_steps = r.relax_steps;
-  // The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as printed,
-  // and with the measured launch speed.
+  // The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as
+  // printed, and with the measured launch speed.
   const theory::Tap tap{p.frequency, p.amplitude, p.gravity};
   const double thr = rec.threshold;
   if (p.restitution < 1.0) {
     rec.theory_tau_r = theory::rest_time_1d(p.n_particles, p.restitution, tap, thr).tau_r;
     rec.theory_tau_r_printed =
-        theory::rest_time_1d(p.n_particles, p.restitution, tap, thr, theory::Variant::printed).tau_r;
+        theory::rest_time_1d(p.n_particles, p.restitution, tap, thr, theory::Variant::printed)
+            .tau_r;
     rec.theory_tau_r_launch =
         std::isfinite(r.launch_velocity) && r.launch_velocity > 0
             ? theory::rest_time_1d(p.n_particles, p.restitution, tap, thr,
@@ -123,20 +131,36 @@ void write_record(io::Location& s, const RunRecord& r) {
   s.attr("status", r.status);
   s.attr("n_particles", static_cast<std::int64_t>(r.n_particles));
   for (auto [name, v] : std::initializer_list<std::pair<const char*, double>>{
-           {"restitution", r.restitution}, {"wall_restitution", r.wall_restitution},
-           {"amplitude_over_d", r.amplitude_over_d}, {"amplitude", r.amplitude},
-           {"frequency", r.frequency}, {"diameter", r.diameter}, {"mass", r.mass},
-           {"gravity", r.gravity}, {"contact_time", r.contact_time}, {"dt", r.dt},
-           {"threshold", r.threshold}, {"v_peak", r.v_peak}, {"tau_r", r.tau_r}, {"e0", r.e0},
-           {"e_max", r.e_max}, {"t_e_max", r.t_e_max}, {"launch_velocity", r.launch_velocity},
-           {"launch_time", r.launch_time}, {"wall_time_s", r.wall_time_s},
-           {"theory_tau_r", r.theory_tau_r}, {"theory_tau_r_printed", r.theory_tau_r_printed},
+           {"restitution", r.restitution},
+           {"wall_restitution", r.wall_restitution},
+           {"amplitude_over_d", r.amplitude_over_d},
+           {"amplitude", r.amplitude},
+           {"frequency", r.frequency},
+           {"diameter", r.diameter},
+           {"mass", r.mass},
+           {"gravity", r.gravity},
+           {"contact_time", r.contact_time},
+           {"dt", r.dt},
+           {"threshold", r.threshold},
+           {"v_peak", r.v_peak},
+           {"tau_r", r.tau_r},
+           {"e0", r.e0},
+           {"e_max", r.e_max},
+           {"t_e_max", r.t_e_max},
+           {"launch_velocity", r.launch_velocity},
+           {"launch_time", r.launch_time},
+           {"wall_time_s", r.wall_time_s},
+           {"theory_tau_r", r.theory_tau_r},
+           {"theory_tau_r_printed", r.theory_tau_r_printed},
            {"theory_tau_r_launch", r.theory_tau_r_launch}})
     s.attr(name, v);
   for (auto [name, v] : std::initializer_list<std::pair<const char*, std::int64_t>>{
-           {"collisions_pp", r.collisions_pp}, {"collisions_pw", r.collisions_pw},
-           {"steps_taken", r.steps_taken}, {"steps_plain", r.steps_plain},
-           {"contact_steps", r.contact_steps}, {"relax_steps", r.relax_steps}})
+           {"collisions_pp", r.collisions_pp},
+           {"collisions_pw", r.collisions_pw},
+           {"steps_taken", r.steps_taken},
+           {"steps_plain", r.steps_plain},
+           {"contact_steps", r.contact_steps},
+           {"relax_steps", r.relax_steps}})
     s.attr(name, v);
 }
 
@@ -278,7 +302,8 @@ std::string format_summary(const RunRecord& r) {
   if (r.status == "at_rest")
     s += fmt::format("rest time tau_r      = {:.6g} s\n", r.tau_r);
   else
-    s += fmt::format("not at rest by t = {:.6g} s (protocol.max_time)\n", static_cast<double>(r.steps_plain) * r.dt);
+    s += fmt::format("not at rest by t = {:.6g} s (protocol.max_time)\n",
+                     static_cast<double>(r.steps_plain) * r.dt);
   s += fmt::format("theory (Eq. 5, v_peak, beta = 1) = {:.6g} s   as printed = {:.6g} s\n",
                    r.theory_tau_r, r.theory_tau_r_printed);
   s += fmt::format("theory with the measured launch speed = {:.6g} s\n", r.theory_tau_r_launch);
@@ -287,7 +312,8 @@ std::string format_summary(const RunRecord& r) {
   s += fmt::format("collisions: {} particle-particle, {} particle-base\n", r.collisions_pp,
                    r.collisions_pw);
   s += fmt::format("steps: {} taken, {} plain ({:.1f}x fewer), wall time {:.3g} s\n", r.steps_taken,
-                   r.steps_plain, r.steps_taken > 0 ? double(r.steps_plain) / double(r.steps_taken) : 0.0,
+                   r.steps_plain,
+                   r.steps_taken > 0 ? double(r.steps_plain) / double(r.steps_taken) : 0.0,
                    r.wall_time_s);
   return s;
 }

@@ -22,13 +22,14 @@ namespace tapdecay::app {
 namespace {
 
 constexpr std::string_view kNKey = "scene.n_particles";
-// A relative floor on the uncertainty of a mean tau_r in the fits: the discretisation error of tau_r
-// (docs/performance.md) and a guard against zero spread (N = 1 is not chaotic).
+// A relative floor on the uncertainty of a mean tau_r in the fits: the discretisation error of
+// tau_r (docs/performance.md) and a guard against zero spread (N = 1 is not chaotic).
 constexpr double kRelativeFloor = 1e-3;
 
 double as_number(const core::Value& v) {
   if (std::holds_alternative<double>(v)) return std::get<double>(v);
-  if (std::holds_alternative<std::int64_t>(v)) return static_cast<double>(std::get<std::int64_t>(v));
+  if (std::holds_alternative<std::int64_t>(v))
+    return static_cast<double>(std::get<std::int64_t>(v));
   if (std::holds_alternative<bool>(v)) return std::get<bool>(v) ? 1.0 : 0.0;
   return std::nan("");
 }
@@ -47,7 +48,9 @@ std::string value_text(const core::Value& v) {
   return core::format_value(v);
 }
 
-std::string csv_number(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : "nan"; }
+std::string csv_number(double x) {
+  return std::isfinite(x) ? fmt::format("{:.10g}", x) : "nan";
+}
 
 }  // namespace
 
@@ -117,11 +120,12 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
         pt.theory_gamma = sc.gamma;
         pt.theory_tau_r = sc.tau_r;
         pt.theory_tau_r_printed =
-            theory::rest_time_1d(n, pt.restitution, tap, pt.threshold, theory::Variant::printed).tau_r;
+            theory::rest_time_1d(n, pt.restitution, tap, pt.threshold, theory::Variant::printed)
+                .tau_r;
         if (std::isfinite(pt.launch_velocity_mean) && pt.launch_velocity_mean > 0) {
-          const auto la = theory::rest_time_1d(n, pt.restitution, tap, pt.threshold,
-                                               theory::Variant::self_consistent,
-                                               pt.launch_velocity_mean);
+          const auto la =
+              theory::rest_time_1d(n, pt.restitution, tap, pt.threshold,
+                                   theory::Variant::self_consistent, pt.launch_velocity_mean);
           pt.theory_alpha_launch = la.alpha;
           pt.theory_gamma_launch = la.gamma;
           pt.theory_tau_r_launch = la.tau_r;
@@ -141,7 +145,8 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
   return points;
 }
 
-SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<SweepPointRow>& points) {
+SweepFits fit_points(const std::vector<std::string>& keys,
+                     const std::vector<SweepPointRow>& points) {
   SweepFits fits;
   if (std::find(keys.begin(), keys.end(), kNKey) == keys.end()) return fits;
   std::map<std::size_t, std::vector<const SweepPointRow*>> sets;
@@ -178,8 +183,8 @@ SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<Swe
         std::nan("");
     f.gamma_theory = rows.front()->theory_gamma;
     f.gamma_launch = rows.front()->theory_gamma_launch;
-    // With the launch speed measured per point, gamma_launch varies slightly with N; the set uses the
-    // mean over its points.
+    // With the launch speed measured per point, gamma_launch varies slightly with N; the set uses
+    // the mean over its points.
     {
       double sum = 0;
       int cnt = 0;
@@ -198,7 +203,9 @@ SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<Swe
         Eigen::VectorXd p0(2);
         p0 << std::max(data.tau.front() - gamma, 1e-3), 1.0;
         const auto r = theory::least_squares(
-            [gamma](double n, const Eigen::VectorXd& p) { return p[0] / std::pow(n, p[1]) + gamma; },
+            [gamma](double n, const Eigen::VectorXd& p) {
+              return p[0] / std::pow(n, p[1]) + gamma;
+            },
             data.n, data.tau, data.sigma, p0);
         if (r.converged) {
           beta = r.params[1];
@@ -265,19 +272,23 @@ std::string format_fits(const SweepFits& fits) {
   s += fmt::format("  {:<26} {:>16} {:>16} {:>16} {:>8}\n", "set", "alpha [s]", "beta", "gamma [s]",
                    "chi2/dof");
   for (const auto& f : fits.sets)
-    s += fmt::format("  {:<26} {:>8.4g} ± {:<6.2g} {:>8.4f} ± {:<6.2g} {:>8.4g} ± {:<6.2g} {:>8.3g}{}\n",
-                     f.label, f.alpha, f.alpha_err, f.beta, f.beta_err, f.gamma, f.gamma_err,
-                     f.reduced_chi2, f.converged ? "" : "  (no fit)");
-  s += fmt::format("beta, mean over {} sets: {:.4f} ± {:.4f} (sem); one shared beta: {:.4f} ± {:.4f}\n",
-                   std::count_if(fits.sets.begin(), fits.sets.end(),
-                                 [](const SweepFitRow& f) { return f.converged; }),
-                   fits.beta_mean, fits.beta_sem, fits.beta_joint, fits.beta_joint_err);
-  s += fmt::format("beta with gamma held at the theory's 4 pi f A/g (Eq. 7), mean over sets: {:.4f} ± "
-                   "{:.4f}\n",
-                   fits.beta_gamma_theory_mean, fits.beta_gamma_theory_sem);
-  s += fmt::format("beta with gamma held at 2 v_launch/g (measured launch), mean over sets: {:.4f} ± "
-                   "{:.4f}\n",
-                   fits.beta_gamma_launch_mean, fits.beta_gamma_launch_sem);
+    s += fmt::format(
+        "  {:<26} {:>8.4g} ± {:<6.2g} {:>8.4f} ± {:<6.2g} {:>8.4g} ± {:<6.2g} {:>8.3g}{}\n",
+        f.label, f.alpha, f.alpha_err, f.beta, f.beta_err, f.gamma, f.gamma_err, f.reduced_chi2,
+        f.converged ? "" : "  (no fit)");
+  s += fmt::format(
+      "beta, mean over {} sets: {:.4f} ± {:.4f} (sem); one shared beta: {:.4f} ± {:.4f}\n",
+      std::count_if(fits.sets.begin(), fits.sets.end(),
+                    [](const SweepFitRow& f) { return f.converged; }),
+      fits.beta_mean, fits.beta_sem, fits.beta_joint, fits.beta_joint_err);
+  s += fmt::format(
+      "beta with gamma held at the theory's 4 pi f A/g (Eq. 7), mean over sets: {:.4f} ± "
+      "{:.4f}\n",
+      fits.beta_gamma_theory_mean, fits.beta_gamma_theory_sem);
+  s += fmt::format(
+      "beta with gamma held at 2 v_launch/g (measured launch), mean over sets: {:.4f} ± "
+      "{:.4f}\n",
+      fits.beta_gamma_launch_mean, fits.beta_gamma_launch_sem);
   s += "paper (Windows-Yule et al. 2017): beta = 0.84 ± 0.01; theory: beta = 1\n";
   return s;
 }
@@ -320,7 +331,8 @@ void write_results(const std::filesystem::path& folder, const core::Case& c,
     runs.write("file", files);
     for (std::size_t k = 0; k < res.keys.size(); ++k)
       runs.write(res.keys[k], col([&](const SweepRunRow& r) { return as_number(r.swept[k]); }));
-#define TD_RUN_COLUMN(name) runs.write(#name, col([](const SweepRunRow& r) { return double(r.record.name); }))
+#define TD_RUN_COLUMN(name) \
+  runs.write(#name, col([](const SweepRunRow& r) { return double(r.record.name); }))
     TD_RUN_COLUMN(n_particles);
     TD_RUN_COLUMN(restitution);
     TD_RUN_COLUMN(amplitude_over_d);
@@ -448,9 +460,9 @@ void write_results(const std::filesystem::path& folder, const core::Case& c,
       if (res.keys[k] != kNKey) csv << "," << csv_number(as_number(p.swept[k]));
     for (double x : {p.n_particles, p.restitution, p.amplitude_over_d}) csv << "," << csv_number(x);
     csv << "," << p.n_members << "," << p.n_at_rest;
-    for (double x : {p.tau_r_mean, p.tau_r_std, p.tau_r_sem, p.launch_velocity_mean, p.v_peak,
-                     p.e_max_over_e0_mean, p.theory_tau_r, p.theory_tau_r_printed,
-                     p.theory_tau_r_launch})
+    for (double x :
+         {p.tau_r_mean, p.tau_r_std, p.tau_r_sem, p.launch_velocity_mean, p.v_peak,
+          p.e_max_over_e0_mean, p.theory_tau_r, p.theory_tau_r_printed, p.theory_tau_r_launch})
       csv << "," << csv_number(x);
     csv << "\n";
   }

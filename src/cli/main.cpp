@@ -33,8 +33,10 @@ core::Case load(const std::string& file, const std::vector<std::string>& sets) {
 int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool quiet) {
   const core::Case c = load(file, sets);
   if (!c.sweep().axes.empty())
-    std::fprintf(stderr, "note: %s has a [sweep.vary] section; `tapdecay run` ignores it "
-                 "(use `tapdecay sweep`).\n", file.c_str());
+    std::fprintf(stderr,
+                 "note: %s has a [sweep.vary] section; `tapdecay run` ignores it "
+                 "(use `tapdecay sweep`).\n",
+                 file.c_str());
   const core::Case one = c.without_sweep();
   for (const auto& w : dem::dem_parameters(one).warnings)
     std::fprintf(stderr, "warning: %s\n", w.c_str());
@@ -115,7 +117,8 @@ int cmd_theory(const std::string& file, const std::vector<std::string>& sets,
   }
   const auto sc1 = theory::rest_time_1d(1, eps, tap, thr);
   const auto pr1 = theory::rest_time_1d(1, eps, tap, thr, theory::Variant::printed);
-  const auto la1 = theory::rest_time_1d(1, eps, tap, thr, theory::Variant::self_consistent, v_launch);
+  const auto la1 =
+      theory::rest_time_1d(1, eps, tap, thr, theory::Variant::self_consistent, v_launch);
   std::printf("self-consistent: gamma = %.6g s, n_r = %.6g, alpha = %.6g s (Eq. 7, 11, 15)\n",
               sc1.gamma, sc1.n_r, sc1.alpha);
   std::printf("as printed:      gamma = %.6g s, n_r = %.6g, alpha = %.6g s (Eq. 12, 15, 21)\n",
@@ -124,10 +127,10 @@ int cmd_theory(const std::string& file, const std::vector<std::string>& sets,
               la1.alpha);
   std::printf("%6s %16s %16s %16s\n", "N", "tau_r [s]", "printed [s]", "launch [s]");
   for (int n : parse_n_list(n_list)) {
-    std::printf("%6d %16.6g %16.6g %16.6g\n", n, theory::rest_time_1d(n, eps, tap, thr).tau_r,
-                theory::rest_time_1d(n, eps, tap, thr, theory::Variant::printed).tau_r,
-                theory::rest_time_1d(n, eps, tap, thr, theory::Variant::self_consistent, v_launch)
-                    .tau_r);
+    std::printf(
+        "%6d %16.6g %16.6g %16.6g\n", n, theory::rest_time_1d(n, eps, tap, thr).tau_r,
+        theory::rest_time_1d(n, eps, tap, thr, theory::Variant::printed).tau_r,
+        theory::rest_time_1d(n, eps, tap, thr, theory::Variant::self_consistent, v_launch).tau_r);
   }
   return kExitOk;
 }
@@ -167,12 +170,14 @@ int main(int argc, char** argv) {
   bool force = false, quiet = false, markdown = false;
   double launch_factor = 0.0;
 
-  auto* run = app.add_subcommand("run", "Run one case: relax, tap, measure tau_r; write an HDF5 file");
+  auto* run =
+      app.add_subcommand("run", "Run one case: relax, tap, measure tau_r; write an HDF5 file");
   run->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
   run->add_option("--set", sets, "Override a case key: key=value (repeatable)");
   run->add_flag("-q,--quiet", quiet, "No progress bar");
 
-  auto* sweep = app.add_subcommand("sweep", "Run every point of the case's [sweep.vary] in parallel");
+  auto* sweep =
+      app.add_subcommand("sweep", "Run every point of the case's [sweep.vary] in parallel");
   sweep->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
   sweep->add_option("--set", sets, "Override a case key: key=value (repeatable)");
   sweep->add_option("-j,--jobs", jobs, "Parallel runs (default: sweep.jobs, else all cores)")
@@ -184,15 +189,17 @@ int main(int argc, char** argv) {
   th->add_option("case", file, "Case file (TOML); defaults if absent")->check(CLI::ExistingFile);
   th->add_option("--set", sets, "Override a case key: key=value (repeatable)");
   th->add_option("--n", n_list, "Particle numbers: a list 1,2,5 or a range 1:20");
-  th->add_option("--launch", launch_factor,
-                 "Launch speed in units of v_peak for the launch-corrected column (default 1 + eps)")
+  th->add_option(
+        "--launch", launch_factor,
+        "Launch speed in units of v_peak for the launch-corrected column (default 1 + eps)")
       ->check(CLI::PositiveNumber);
 
   auto* check = app.add_subcommand("check", "Validate a case and print it fully resolved");
   check->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
   check->add_option("--set", sets, "Override a case key: key=value (repeatable)");
 
-  auto* schema = app.add_subcommand("schema", "List every case key with its type, default and range");
+  auto* schema =
+      app.add_subcommand("schema", "List every case key with its type, default and range");
   schema->add_flag("--markdown", markdown, "As a Markdown table (docs/cases.md)");
 
   try {

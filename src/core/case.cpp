@@ -1,11 +1,11 @@
-// Case loading and validation. Every problem is collected and reported at once, each naming the key,
-// the value and what is allowed.
+// Case loading and validation. Every problem is collected and reported at once, each naming the
+// key, the value and what is allowed.
 #include "tapdecay/core/case.hpp"
 
 #include <algorithm>
 #include <charconv>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -62,13 +62,20 @@ std::string_view leaf(std::string_view path) {
 
 std::string toml_type_name(const toml::value& v) {
   switch (v.type()) {
-    case toml::value_t::boolean: return "a boolean";
-    case toml::value_t::integer: return "an integer";
-    case toml::value_t::floating: return "a real number";
-    case toml::value_t::string: return "a string";
-    case toml::value_t::array: return "an array";
-    case toml::value_t::table: return "a table";
-    default: return "a date/time";
+    case toml::value_t::boolean:
+      return "a boolean";
+    case toml::value_t::integer:
+      return "an integer";
+    case toml::value_t::floating:
+      return "a real number";
+    case toml::value_t::string:
+      return "a string";
+    case toml::value_t::array:
+      return "an array";
+    case toml::value_t::table:
+      return "a table";
+    default:
+      return "a date/time";
   }
 }
 
@@ -76,17 +83,32 @@ std::string toml_type_name(const toml::value& v) {
 bool convert(const KeySpec& spec, const toml::value& v, Value& out, std::string& why) {
   switch (spec.type) {
     case Type::boolean:
-      if (v.is_boolean()) { out = v.as_boolean(); return true; }
+      if (v.is_boolean()) {
+        out = v.as_boolean();
+        return true;
+      }
       break;
     case Type::integer:
-      if (v.is_integer()) { out = static_cast<std::int64_t>(v.as_integer()); return true; }
+      if (v.is_integer()) {
+        out = static_cast<std::int64_t>(v.as_integer());
+        return true;
+      }
       break;
     case Type::real:
-      if (v.is_floating()) { out = static_cast<double>(v.as_floating()); return true; }
-      if (v.is_integer()) { out = static_cast<double>(v.as_integer()); return true; }
+      if (v.is_floating()) {
+        out = static_cast<double>(v.as_floating());
+        return true;
+      }
+      if (v.is_integer()) {
+        out = static_cast<double>(v.as_integer());
+        return true;
+      }
       break;
     case Type::string:
-      if (v.is_string()) { out = std::string(v.as_string().str); return true; }
+      if (v.is_string()) {
+        out = std::string(v.as_string().str);
+        return true;
+      }
       break;
   }
   why = std::string(spec.path) + ": expected " + std::string(type_name(spec.type)) + ", got " +
@@ -232,7 +254,8 @@ struct Loader {
     if (key.starts_with(kVaryPrefix)) {
       set_vary(key.substr(kVaryPrefix.size()), parsed);
     } else if (parsed.is_array() || parsed.is_table()) {
-      problems.push_back("--set " + key + ": expected a single value, got " + toml_type_name(parsed));
+      problems.push_back("--set " + key + ": expected a single value, got " +
+                         toml_type_name(parsed));
     } else {
       set_scalar(key, parsed);
     }
@@ -243,10 +266,14 @@ struct Loader {
 
 std::string_view type_name(Type t) {
   switch (t) {
-    case Type::boolean: return "a boolean";
-    case Type::integer: return "an integer";
-    case Type::real: return "a real number";
-    case Type::string: return "a string";
+    case Type::boolean:
+      return "a boolean";
+    case Type::integer:
+      return "an integer";
+    case Type::real:
+      return "a real number";
+    case Type::string:
+      return "a string";
   }
   return "?";
 }
@@ -285,11 +312,13 @@ std::string format_value(const Value& v) {
 
 std::string KeySpec::allowed() const {
   switch (type) {
-    case Type::boolean: return "true or false";
+    case Type::boolean:
+      return "true or false";
     case Type::string: {
       if (choices.empty()) return "any string";
       std::string s = "one of: ";
-      for (std::size_t i = 0; i < choices.size(); ++i) s += (i ? ", " : "") + std::string(choices[i]);
+      for (std::size_t i = 0; i < choices.size(); ++i)
+        s += (i ? ", " : "") + std::string(choices[i]);
       return s;
     }
     case Type::integer:
@@ -298,7 +327,8 @@ std::string KeySpec::allowed() const {
         if (type == Type::integer && std::isfinite(x))
           return std::to_string(static_cast<long long>(x));
         std::string t = fmt_real(x);
-        if (t.size() > 2 && t.ends_with(".0")) t.resize(t.size() - 2);  // "(0, 1]", not "(0.0, 1.0]"
+        if (t.size() > 2 && t.ends_with(".0"))
+          t.resize(t.size() - 2);  // "(0, 1]", not "(0.0, 1.0]"
         return t;
       };
       return std::string(min_exclusive ? "(" : "[") + num(min) + ", " + num(max) +
@@ -380,11 +410,15 @@ const Value& Case::value(std::string_view path) const {
   if (it == values_.end()) throw std::logic_error("case key not in schema: " + std::string(path));
   return it->second;
 }
-double Case::real(std::string_view path) const { return std::get<double>(value(path)); }
+double Case::real(std::string_view path) const {
+  return std::get<double>(value(path));
+}
 std::int64_t Case::integer(std::string_view path) const {
   return std::get<std::int64_t>(value(path));
 }
-bool Case::boolean(std::string_view path) const { return std::get<bool>(value(path)); }
+bool Case::boolean(std::string_view path) const {
+  return std::get<bool>(value(path));
+}
 const std::string& Case::string(std::string_view path) const {
   return std::get<std::string>(value(path));
 }
@@ -395,10 +429,11 @@ Case Case::with(std::string_view path, const Value& v) const {
   Value converted = v;
   if (spec->type == Type::real && std::holds_alternative<std::int64_t>(v))
     converted = static_cast<double>(std::get<std::int64_t>(v));
-  const bool type_ok = (spec->type == Type::boolean && std::holds_alternative<bool>(converted)) ||
-                       (spec->type == Type::integer && std::holds_alternative<std::int64_t>(converted)) ||
-                       (spec->type == Type::real && std::holds_alternative<double>(converted)) ||
-                       (spec->type == Type::string && std::holds_alternative<std::string>(converted));
+  const bool type_ok =
+      (spec->type == Type::boolean && std::holds_alternative<bool>(converted)) ||
+      (spec->type == Type::integer && std::holds_alternative<std::int64_t>(converted)) ||
+      (spec->type == Type::real && std::holds_alternative<double>(converted)) ||
+      (spec->type == Type::string && std::holds_alternative<std::string>(converted));
   if (!type_ok)
     throw InputError({std::string(path) + ": expected " + std::string(type_name(spec->type))});
   std::string why;

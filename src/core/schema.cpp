@@ -18,7 +18,8 @@ KeySpec real_from(std::string_view path, std::string_view from, double lo, doubl
                   bool hi_ex, std::string_view unit, std::string_view doc) {
   return KeySpec{path, Type::real, Value{0.0}, from, lo, hi, lo_ex, hi_ex, {}, unit, doc};
 }
-KeySpec integer(std::string_view path, std::int64_t def, double lo, double hi, std::string_view doc) {
+KeySpec integer(std::string_view path, std::int64_t def, double lo, double hi,
+                std::string_view doc) {
   return KeySpec{path, Type::integer, Value{def}, {}, lo, hi, false, false, {}, "", doc};
 }
 KeySpec boolean(std::string_view path, bool def, std::string_view doc) {
@@ -26,24 +27,27 @@ KeySpec boolean(std::string_view path, bool def, std::string_view doc) {
 }
 KeySpec choice(std::string_view path, std::string_view def, std::vector<std::string_view> choices,
                std::string_view doc) {
-  return KeySpec{path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false,
-                 std::move(choices), "", doc};
+  return KeySpec{path,  Type::string, Value{std::string(def)}, {}, -kInf, kInf,
+                 false, false,        std::move(choices),      "", doc};
 }
 KeySpec text(std::string_view path, std::string_view def, std::string_view doc) {
-  return KeySpec{path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false, {}, "", doc};
+  return KeySpec{path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false, {},
+                 "",   doc};
 }
 
 std::vector<KeySpec> make_schema() {
   return {
       // scene: which system and which engine. slot2d/box3d (issue #4) and the continuum engine
       // (issue #3) add choices here.
-      choice("scene.type", "column1d", {"column1d"}, "The system: a 1D column of N spheres on a tapped base."),
+      choice("scene.type", "column1d", {"column1d"},
+             "The system: a 1D column of N spheres on a tapped base."),
       choice("scene.engine", "dem", {"dem"}, "The engine that runs the scene."),
       integer("scene.n_particles", 10, 1, 100000, "N, the number of particles."),
       real("scene.gravity", 9.81, 0.0, 1000.0, true, false, "m/s^2", "g, along -z."),
 
       real("particles.diameter", 0.005, 0.0, 1.0, true, false, "m", "d, sphere diameter."),
-      real("particles.density", 7850.0, 0.0, 1e5, true, false, "kg/m^3", "Material density (steel)."),
+      real("particles.density", 7850.0, 0.0, 1e5, true, false, "kg/m^3",
+           "Material density (steel)."),
 
       real("contact.restitution", 0.98, 0.0, 1.0, true, false, "",
            "eps, particle-particle normal restitution (Eq. 3, 4)."),
@@ -55,10 +59,11 @@ std::vector<KeySpec> make_schema() {
               "Clip the small attractive dashpot force at the end of a contact (the restitution "
               "formula assumes no clipping)."),
 
-      choice("tap.waveform", "half_sine", {"half_sine", "raised_cosine", "launch_velocity"},
-             "Base motion: half_sine z_b = A sin(2 pi f t) for t <= 1/(2f); raised_cosine z_b = "
-             "A (1 - cos(2 pi f t))/2 for t <= 1/f; launch_velocity: the base stays still and every "
-             "particle starts with v_peak (the theory's assumption)."),
+      choice(
+          "tap.waveform", "half_sine", {"half_sine", "raised_cosine", "launch_velocity"},
+          "Base motion: half_sine z_b = A sin(2 pi f t) for t <= 1/(2f); raised_cosine z_b = "
+          "A (1 - cos(2 pi f t))/2 for t <= 1/f; launch_velocity: the base stays still and every "
+          "particle starts with v_peak (the theory's assumption)."),
       real("tap.frequency", 30.0, 0.0, 1e5, true, false, "Hz", "f, tap frequency."),
       real("tap.amplitude_over_d", 2.0, 0.0, 1000.0, true, false, "",
            "A/d, tap amplitude in particle diameters."),
@@ -91,10 +96,12 @@ std::vector<KeySpec> make_schema() {
       real("output.sample_interval", 1e-2, 0.0, 1e6, false, false, "s",
            "Time between samples of the /series datasets; 0 disables them."),
       boolean("output.trajectories", false, "Also store z and v of every particle at each sample."),
-      boolean("output.write_file", true, "Write the HDF5 run file (sweeps always write one per run)."),
+      boolean("output.write_file", true,
+              "Write the HDF5 run file (sweeps always write one per run)."),
 
       integer("sweep.ensemble", 1, 1, 1000,
-              "Runs per sweep point, member k with tap.amplitude_relative_shift = k * sweep.perturbation."),
+              "Runs per sweep point, member k with tap.amplitude_relative_shift = k * "
+              "sweep.perturbation."),
       real("sweep.perturbation", 1e-9, 0.0, 1e-3, false, false, "",
            "Relative change of A between ensemble members."),
       integer("sweep.jobs", 0, 0, 1024, "Parallel runs; 0 = all cores."),
@@ -110,7 +117,8 @@ const std::vector<KeySpec>& schema() {
 
 const KeySpec* find_key(std::string_view path) {
   const auto& keys = schema();
-  auto it = std::find_if(keys.begin(), keys.end(), [&](const KeySpec& k) { return k.path == path; });
+  auto it =
+      std::find_if(keys.begin(), keys.end(), [&](const KeySpec& k) { return k.path == path; });
   return it == keys.end() ? nullptr : &*it;
 }
 

@@ -7,8 +7,15 @@
 namespace tapdecay::dem {
 
 Column1D::Column1D(int n, double diameter, double mass, double gravity, LinearSpringDashpot law)
-    : z_(n), v_(n, 0.0), a_(n, -gravity), touching_(n, 0), diameter_(diameter),
-      radius_(0.5 * diameter), mass_(mass), g_(gravity), law_(law) {}
+    : z_(n),
+      v_(n, 0.0),
+      a_(n, -gravity),
+      touching_(n, 0),
+      diameter_(diameter),
+      radius_(0.5 * diameter),
+      mass_(mass),
+      g_(gravity),
+      law_(law) {}
 
 void Column1D::place_at_equilibrium() {
   const std::size_t n = z_.size();
@@ -28,7 +35,9 @@ void Column1D::place_touching() {
   compute_forces({});
 }
 
-void Column1D::set_velocities(double v) { std::fill(v_.begin(), v_.end(), v); }
+void Column1D::set_velocities(double v) {
+  std::fill(v_.begin(), v_.end(), v);
+}
 
 ContactSweep Column1D::compute_forces(const BaseState& base) {
   ContactSweep s;

@@ -18,15 +18,15 @@ DemParameters dem_parameters(const core::Case& c) {
   p.wall_restitution = c.real("contact.wall_restitution");
   p.contact_time = c.real("contact.contact_time");
   p.frequency = c.real("tap.frequency");
-  p.amplitude = c.real("tap.amplitude_over_d") * p.diameter *
-                (1.0 + c.real("tap.amplitude_relative_shift"));
+  p.amplitude =
+      c.real("tap.amplitude_over_d") * p.diameter * (1.0 + c.real("tap.amplitude_relative_shift"));
   p.waveform = c.string("tap.waveform");
   p.dt = c.real("integrator.dt_over_tc") * p.contact_time;
   p.allow_unstable = c.boolean("integrator.allow_unstable");
 
   // Eq. 3, 4 per contact type, each from its own reduced mass.
-  p.law.pair = NormalContact::from_restitution(reduced_mass(p.mass, p.mass), p.restitution,
-                                               p.contact_time);
+  p.law.pair =
+      NormalContact::from_restitution(reduced_mass(p.mass, p.mass), p.restitution, p.contact_time);
   p.law.wall = NormalContact::from_restitution(wall_reduced_mass(p.mass), p.wall_restitution,
                                                p.contact_time);
   p.law.clip_attractive = c.boolean("contact.clip_attractive");
@@ -46,15 +46,16 @@ DemParameters dem_parameters(const core::Case& c) {
   const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, make_scene(p));
   if (p.dt > limit && !p.allow_unstable) {
     std::ostringstream msg;
-    msg << "integrator.dt_over_tc = " << c.real("integrator.dt_over_tc")
-        << " gives dt = " << p.dt << " s, above the stability limit " << limit
+    msg << "integrator.dt_over_tc = " << c.real("integrator.dt_over_tc") << " gives dt = " << p.dt
+        << " s, above the stability limit " << limit
         << " s of velocity-Verlet for these contacts (dt_over_tc <= " << limit / p.contact_time
         << "); the paper uses 0.02. Set integrator.allow_unstable = true to run anyway.";
     throw InputError({msg.str()});
   }
   if (p.dt > 0.1 * p.contact_time)
     p.warnings.push_back(
-        "integrator.dt_over_tc > 0.1: a contact is resolved by fewer than 10 steps; the restitution "
+        "integrator.dt_over_tc > 0.1: a contact is resolved by fewer than 10 steps; the "
+        "restitution "
         "is then off by percent and some collisions gain energy (docs/model.md)");
   return p;
 }

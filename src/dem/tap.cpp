@@ -9,25 +9,33 @@ namespace tapdecay::dem {
 
 HalfSine::HalfSine(double frequency, double amplitude)
     : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude) {}
-double HalfSine::end_time() const { return std::numbers::pi / omega_; }
+double HalfSine::end_time() const {
+  return std::numbers::pi / omega_;
+}
 double HalfSine::position(double t) const {
   return (t < 0.0 || t > end_time()) ? 0.0 : amplitude_ * std::sin(omega_ * t);
 }
 double HalfSine::velocity(double t) const {
   return (t < 0.0 || t > end_time()) ? 0.0 : amplitude_ * omega_ * std::cos(omega_ * t);
 }
-double HalfSine::peak_velocity() const { return amplitude_ * omega_; }
+double HalfSine::peak_velocity() const {
+  return amplitude_ * omega_;
+}
 
 RaisedCosine::RaisedCosine(double frequency, double amplitude)
     : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude) {}
-double RaisedCosine::end_time() const { return 2.0 * std::numbers::pi / omega_; }
+double RaisedCosine::end_time() const {
+  return 2.0 * std::numbers::pi / omega_;
+}
 double RaisedCosine::position(double t) const {
   return (t < 0.0 || t > end_time()) ? 0.0 : 0.5 * amplitude_ * (1.0 - std::cos(omega_ * t));
 }
 double RaisedCosine::velocity(double t) const {
   return (t < 0.0 || t > end_time()) ? 0.0 : 0.5 * amplitude_ * omega_ * std::sin(omega_ * t);
 }
-double RaisedCosine::peak_velocity() const { return 0.5 * amplitude_ * omega_; }
+double RaisedCosine::peak_velocity() const {
+  return 0.5 * amplitude_ * omega_;
+}
 
 LaunchVelocity::LaunchVelocity(double frequency, double amplitude)
     : v_peak_(2.0 * std::numbers::pi * frequency * amplitude) {}

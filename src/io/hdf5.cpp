@@ -15,11 +15,17 @@ hid_t check(hid_t id, const std::string& what) {
 template <class T>
 hid_t mem_type();
 template <>
-hid_t mem_type<double>() { return H5T_NATIVE_DOUBLE; }
+hid_t mem_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
 template <>
-hid_t mem_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+hid_t mem_type<std::int64_t>() {
+  return H5T_NATIVE_INT64;
+}
 template <>
-hid_t mem_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+hid_t mem_type<std::int32_t>() {
+  return H5T_NATIVE_INT32;
+}
 
 template <class T>
 void write_vector(hid_t loc, const std::string& name, const std::vector<T>& v) {
@@ -89,7 +95,9 @@ Handle::~Handle() {
     close_(id_);
   }
 }
-Handle::Handle(Handle&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
+Handle::Handle(Handle&& o) noexcept : id_(o.id_), close_(o.close_) {
+  o.id_ = -1;
+}
 Handle& Handle::operator=(Handle&& o) noexcept {
   if (this != &o) {
     if (id_ >= 0 && close_) {
@@ -134,8 +142,12 @@ bool Location::has_attr(const std::string& name) const {
   return H5Aexists(id(), name.c_str()) > 0;
 }
 
-void Location::attr(const std::string& name, double v) { write_attr(id(), name, v); }
-void Location::attr(const std::string& name, std::int64_t v) { write_attr(id(), name, v); }
+void Location::attr(const std::string& name, double v) {
+  write_attr(id(), name, v);
+}
+void Location::attr(const std::string& name, std::int64_t v) {
+  write_attr(id(), name, v);
+}
 void Location::attr(const std::string& name, const std::string& v) {
   Lock lock(hdf5_mutex());
   if (H5Aexists(id(), name.c_str()) > 0) H5Adelete(id(), name.c_str());
@@ -147,13 +159,16 @@ void Location::attr(const std::string& name, const std::string& v) {
   const char* p = v.c_str();
   check(H5Awrite(a.id(), t.id(), &p), "write attribute " + name);
 }
-double Location::attr_real(const std::string& name) const { return read_attr<double>(id(), name); }
+double Location::attr_real(const std::string& name) const {
+  return read_attr<double>(id(), name);
+}
 std::int64_t Location::attr_integer(const std::string& name) const {
   return read_attr<std::int64_t>(id(), name);
 }
 std::string Location::attr_string(const std::string& name) const {
   Lock lock(hdf5_mutex());
-  Handle a(check(H5Aopen(id(), name.c_str(), H5P_DEFAULT), "no attribute '" + name + "'"), H5Aclose);
+  Handle a(check(H5Aopen(id(), name.c_str(), H5P_DEFAULT), "no attribute '" + name + "'"),
+           H5Aclose);
   Handle t = vlen_string_type();
   char* p = nullptr;
   check(H5Aread(a.id(), t.id(), &p), "read attribute " + name);
@@ -162,7 +177,9 @@ std::string Location::attr_string(const std::string& name) const {
   return s;
 }
 
-void Location::write(const std::string& name, const std::vector<double>& v) { write_vector(id(), name, v); }
+void Location::write(const std::string& name, const std::vector<double>& v) {
+  write_vector(id(), name, v);
+}
 void Location::write(const std::string& name, const std::vector<std::int64_t>& v) {
   write_vector(id(), name, v);
 }
@@ -204,12 +221,14 @@ std::vector<std::int64_t> Location::read_integers(const std::string& name) const
 }
 std::vector<std::string> Location::read_strings(const std::string& name) const {
   Lock lock(hdf5_mutex());
-  Handle ds(check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), "no dataset '" + name + "'"), H5Dclose);
+  Handle ds(check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), "no dataset '" + name + "'"),
+            H5Dclose);
   Handle space(check(H5Dget_space(ds.id()), "dataspace"), H5Sclose);
   const auto n = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space.id()));
   Handle t = vlen_string_type();
   std::vector<char*> ptrs(n, nullptr);
-  if (n) check(H5Dread(ds.id(), t.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "read " + name);
+  if (n)
+    check(H5Dread(ds.id(), t.id(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()), "read " + name);
   std::vector<std::string> out;
   for (char* p : ptrs) {
     out.emplace_back(p ? p : "");

@@ -32,10 +32,10 @@ TEST(AppKnownBugs, ReturnedRecordEqualsTheStoredSummary) {
 }
 
 // sweep.hpp: "points already done are read back, not rerun". Each run file stores
-// without_sweep().to_toml(), which still holds sweep.ensemble, sweep.perturbation and sweep.jobs, and
-// reuse needs that text to match: growing the ensemble from 2 to 3 members reruns the 4 runs already
-// done (members 0 and 1 of each point have the same physics), and changing only sweep.jobs (how many
-// threads) reruns everything.
+// without_sweep().to_toml(), which still holds sweep.ensemble, sweep.perturbation and sweep.jobs,
+// and reuse needs that text to match: growing the ensemble from 2 to 3 members reruns the 4 runs
+// already done (members 0 and 1 of each point have the same physics), and changing only sweep.jobs
+// (how many threads) reruns everything.
 TEST(AppKnownBugs, SweepReusesRunsWhenOnlyTheEnsembleOrJobsChange) {
   std::random_device rd;
   const fs::path dir = fs::temp_directory_path() /
@@ -50,8 +50,9 @@ TEST(AppKnownBugs, SweepReusesRunsWhenOnlyTheEnsembleOrJobsChange) {
       run_sweep(core::Case::from_string(toml, "sw.toml", {"sweep.ensemble=3"}), {1, true, false});
   EXPECT_EQ(grown.reused, 4u);
   EXPECT_EQ(grown.ran, 2u);
-  const SweepResult jobs = run_sweep(
-      core::Case::from_string(toml, "sw.toml", {"sweep.ensemble=3", "sweep.jobs=1"}), {1, true, false});
+  const SweepResult jobs =
+      run_sweep(core::Case::from_string(toml, "sw.toml", {"sweep.ensemble=3", "sweep.jobs=1"}),
+                {1, true, false});
   EXPECT_EQ(jobs.reused, 6u);
   EXPECT_EQ(jobs.ran, 0u);
   fs::remove_all(dir);

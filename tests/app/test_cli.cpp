@@ -97,7 +97,8 @@ TEST_F(Cli, BadKeyExitsTwoNamesKeyAndSuggestionAndWritesNothing) {
   }
   EXPECT_FALSE(fs::exists(out_dir()));
   // A bad --set on a good file, too.
-  const Result s = run("run '" + write_case("good.toml").string() + "' --set particles.diametr=0.004");
+  const Result s =
+      run("run '" + write_case("good.toml").string() + "' --set particles.diametr=0.004");
   EXPECT_EQ(s.code, 2);
   EXPECT_TRUE(contains(s.err, "particles.diameter"));
   EXPECT_FALSE(fs::exists(out_dir()));
@@ -122,7 +123,7 @@ TEST_F(Cli, CheckPrintsTheResolvedToml) {
     EXPECT_EQ(printed.value(spec.path), direct.value(spec.path)) << spec.path;
   EXPECT_EQ(printed.integer("scene.n_particles"), 2);
   EXPECT_TRUE(contains(r.out, "wall_restitution = 0.5"));  // the derived default, resolved
-  EXPECT_FALSE(fs::exists(out_dir()));                       // check runs nothing
+  EXPECT_FALSE(fs::exists(out_dir()));                     // check runs nothing
 
   // check also cross-checks the stability limit.
   const Result u = run("check '" + file.string() + "' --set integrator.dt_over_tc=0.9");
@@ -159,7 +160,8 @@ TEST_F(Cli, RunWritesTheFileAndTheSummary) {
   // output.name names the file; output.write_file = false writes none.
   EXPECT_EQ(run("run -q '" + file.string() + "' --set output.name=other").code, 0);
   EXPECT_TRUE(fs::exists(out_dir() / "other.h5"));
-  const Result none = run("run -q '" + file.string() + "' --set output.name=none --set output.write_file=false");
+  const Result none =
+      run("run -q '" + file.string() + "' --set output.name=none --set output.write_file=false");
   EXPECT_EQ(none.code, 0);
   EXPECT_FALSE(fs::exists(out_dir() / "none.h5"));
   EXPECT_FALSE(fs::exists(out_dir() / "none.summary.json"));
@@ -222,8 +224,9 @@ TEST_F(Cli, SweepRunsAndReportsFailures) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(fs::exists(out_dir() / "sw" / "results.h5"));
   EXPECT_TRUE(contains(r.out, "2 runs"));
-  const fs::path bad = write_case("swbad.toml", "[integrator]\nallow_unstable = true\n"
-                                                "[sweep.vary]\n\"integrator.dt_over_tc\" = [0.02, 0.9]\n");
+  const fs::path bad = write_case("swbad.toml",
+                                  "[integrator]\nallow_unstable = true\n"
+                                  "[sweep.vary]\n\"integrator.dt_over_tc\" = [0.02, 0.9]\n");
   const Result f = run("sweep -q '" + bad.string() + "'");
   EXPECT_EQ(f.code, 1) << f.out << f.err;
   EXPECT_TRUE(contains(f.err, "FAILED"));

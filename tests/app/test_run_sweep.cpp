@@ -1,7 +1,7 @@
-// Runs and sweeps (include/tapdecay/app/{run,sweep}.hpp): the run file is written atomically and holds
-// the record and the resolved case; a run that cannot proceed leaves nothing behind; sweeps run every
-// point and member, reuse what is done, report failing points without stopping, and fit Eq. 5.
-// Small cases only (N <= 6, eps = 0.5, A/d = 0.3): each run takes milliseconds.
+// Runs and sweeps (include/tapdecay/app/{run,sweep}.hpp): the run file is written atomically and
+// holds the record and the resolved case; a run that cannot proceed leaves nothing behind; sweeps
+// run every point and member, reuse what is done, report failing points without stopping, and fit
+// Eq. 5. Small cases only (N <= 6, eps = 0.5, A/d = 0.3): each run takes milliseconds.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -50,7 +50,9 @@ class App : public ::testing::Test {
   fs::path dir_;
 };
 
-bool same(double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
+bool same(double a, double b) {
+  return (std::isnan(a) && std::isnan(b)) || a == b;
+}
 
 void expect_same_record(const RunRecord& a, const RunRecord& b) {
   EXPECT_EQ(a.status, b.status);
@@ -97,7 +99,8 @@ std::vector<fs::path> files_ending(const fs::path& dir, const std::string& suffi
   if (!fs::exists(dir)) return out;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
-    if (name.size() >= suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
+    if (name.size() >= suffix.size() &&
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0)
       out.push_back(e.path());
   }
   return out;
@@ -144,12 +147,36 @@ TEST_F(App, RunCaseWritesACompleteFileAtomically) {
     EXPECT_FALSE(f.attr_string("tapdecay_version").empty());
     EXPECT_FALSE(f.attr_string("created_utc").empty());
     io::Group s = f.open_group("summary");
-    for (const char* name :
-         {"status", "n_particles", "restitution", "wall_restitution", "amplitude_over_d", "amplitude",
-          "frequency", "diameter", "mass", "gravity", "contact_time", "dt", "threshold", "v_peak",
-          "tau_r", "e0", "e_max", "t_e_max", "launch_velocity", "launch_time", "wall_time_s",
-          "theory_tau_r", "theory_tau_r_printed", "theory_tau_r_launch", "collisions_pp",
-          "collisions_pw", "steps_taken", "steps_plain", "contact_steps", "relax_steps"})
+    for (const char* name : {"status",
+                             "n_particles",
+                             "restitution",
+                             "wall_restitution",
+                             "amplitude_over_d",
+                             "amplitude",
+                             "frequency",
+                             "diameter",
+                             "mass",
+                             "gravity",
+                             "contact_time",
+                             "dt",
+                             "threshold",
+                             "v_peak",
+                             "tau_r",
+                             "e0",
+                             "e_max",
+                             "t_e_max",
+                             "launch_velocity",
+                             "launch_time",
+                             "wall_time_s",
+                             "theory_tau_r",
+                             "theory_tau_r_printed",
+                             "theory_tau_r_launch",
+                             "collisions_pp",
+                             "collisions_pw",
+                             "steps_taken",
+                             "steps_plain",
+                             "contact_steps",
+                             "relax_steps"})
       EXPECT_TRUE(s.has_attr(name)) << name;
     EXPECT_EQ(s.attr_real("tau_r"), rec.tau_r);
     // The series: equal lengths, samples every output.sample_interval from t = 0.
@@ -221,7 +248,8 @@ TEST_F(App, BlowUpThrowsSimulationErrorAndLeavesNothing) {
     FAIL() << "the unstable run did not throw";
   } catch (const SimulationError& e) {
     const std::string what = e.what();
-    EXPECT_TRUE(what.find("particle") != std::string::npos || what.find("contact") != std::string::npos)
+    EXPECT_TRUE(what.find("particle") != std::string::npos ||
+                what.find("contact") != std::string::npos)
         << what;
     EXPECT_NE(what.find("t = "), std::string::npos) << what;
   }
@@ -280,8 +308,10 @@ TEST_F(App, SweepRunsEveryPointAndMemberAndWritesTheTables) {
   EXPECT_EQ(r.reused, 0u);
   EXPECT_EQ(r.failed, 0u);
   // Points in product order (first axis slowest), members within a point.
-  const std::vector<std::vector<core::Value>> want_swept{
-      {0.5, std::int64_t{2}}, {0.5, std::int64_t{3}}, {0.6, std::int64_t{2}}, {0.6, std::int64_t{3}}};
+  const std::vector<std::vector<core::Value>> want_swept{{0.5, std::int64_t{2}},
+                                                         {0.5, std::int64_t{3}},
+                                                         {0.6, std::int64_t{2}},
+                                                         {0.6, std::int64_t{3}}};
   for (std::size_t i = 0; i < 8; ++i) {
     const SweepRunRow& row = r.runs[i];
     EXPECT_EQ(row.point, i / 2);
@@ -327,8 +357,7 @@ TEST_F(App, SweepRunsEveryPointAndMemberAndWritesTheTables) {
   EXPECT_EQ(f.read_reals("runs/tau_r"), taus(r));
   EXPECT_EQ(f.read_reals("runs/contact.restitution"),
             (std::vector<double>{0.5, 0.5, 0.5, 0.5, 0.6, 0.6, 0.6, 0.6}));
-  EXPECT_EQ(f.read_reals("runs/scene.n_particles"),
-            (std::vector<double>{2, 2, 3, 3, 2, 2, 3, 3}));
+  EXPECT_EQ(f.read_reals("runs/scene.n_particles"), (std::vector<double>{2, 2, 3, 3, 2, 2, 3, 3}));
   EXPECT_EQ(f.read_strings("runs/file").size(), 8u);
   EXPECT_EQ(f.read_integers("points/point"), (std::vector<std::int64_t>{0, 1, 2, 3}));
   EXPECT_EQ(f.read_integers("points/n_members"), (std::vector<std::int64_t>{2, 2, 2, 2}));
@@ -363,7 +392,8 @@ TEST_F(App, SweepRerunReusesChangedCaseRerunsForceReruns) {
   EXPECT_EQ(again.failed, 0u);
   EXPECT_EQ(taus(again), taus(first));
   for (const auto& row : again.runs) EXPECT_TRUE(row.reused);
-  for (std::size_t p = 0; p < 4; ++p) EXPECT_EQ(again.points[p].tau_r_mean, first.points[p].tau_r_mean);
+  for (std::size_t p = 0; p < 4; ++p)
+    EXPECT_EQ(again.points[p].tau_r_mean, first.points[p].tau_r_mean);
 
   // One key of the case changed: every run is different, so every run is run again.
   const core::Case changed = tiny({"contact.contact_time=2e-5"}, sweep_2x2());
@@ -406,7 +436,8 @@ TEST_F(App, SweepWithAFailingPointFinishesTheOthers) {
   EXPECT_EQ(r.runs[0].record.status, "at_rest");
   EXPECT_EQ(r.runs[1].record.status, "failed");
   EXPECT_FALSE(r.runs[1].record.message.empty());
-  EXPECT_NE(r.runs[1].record.message.find("particle"), std::string::npos) << r.runs[1].record.message;
+  EXPECT_NE(r.runs[1].record.message.find("particle"), std::string::npos)
+      << r.runs[1].record.message;
   EXPECT_TRUE(fs::exists(r.folder / r.runs[0].file));
   EXPECT_FALSE(fs::exists(r.folder / r.runs[1].file));
   EXPECT_TRUE(files_ending(dir_, ".part").empty());
@@ -439,8 +470,7 @@ TEST_F(App, SweepValidatesEveryRunBeforeRunning) {
 }
 
 TEST_F(App, SweepOverNFitsEq5) {
-  const core::Case c =
-      tiny({}, "[sweep.vary]\n\"scene.n_particles\" = [1, 2, 3, 4, 5, 6]\n");
+  const core::Case c = tiny({}, "[sweep.vary]\n\"scene.n_particles\" = [1, 2, 3, 4, 5, 6]\n");
   const SweepResult r = run_sweep(c, {2, true, false});
   ASSERT_EQ(r.failed, 0u);
   ASSERT_EQ(r.points.size(), 6u);
@@ -464,7 +494,8 @@ TEST_F(App, SweepOverNFitsEq5) {
 // ---------------------------------------------------------------------------------------------
 // Aggregation and fits on synthetic rows (independent of the DEM)
 
-SweepPointRow synthetic_point(std::size_t index, std::size_t set, double n, double eps, double tau) {
+SweepPointRow synthetic_point(std::size_t index, std::size_t set, double n, double eps,
+                              double tau) {
   SweepPointRow p;
   p.point = index;
   p.set = set;
@@ -525,8 +556,8 @@ TEST(SweepFit, NoFitWithoutNAxisOrWithTooFewPoints) {
   EXPECT_FALSE(few.valid);
 }
 
-SweepRunRow synthetic_run(std::size_t point, std::size_t member, std::int64_t n, const std::string& status,
-                          double tau) {
+SweepRunRow synthetic_run(std::size_t point, std::size_t member, std::int64_t n,
+                          const std::string& status, double tau) {
   SweepRunRow row;
   row.point = point;
   row.member = member;
@@ -583,7 +614,7 @@ TEST(SweepAggregate, MeanStdSemAndMemberCounts) {
   EXPECT_DOUBLE_EQ(q.tau_r_mean, 4.0);  // the not-at-rest member has no tau_r
   EXPECT_EQ(q.tau_r_std, 0.0);
   EXPECT_DOUBLE_EQ(q.launch_velocity_mean, 0.45);  // but it has a launch
-  EXPECT_EQ(p.set, q.set);  // same eps: one data set
+  EXPECT_EQ(p.set, q.set);                         // same eps: one data set
 }
 
 }  // namespace

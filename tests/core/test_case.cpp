@@ -1,6 +1,6 @@
 // The case loader (include/tapdecay/core/case.hpp): strict validation that reports every problem at
-// once, each naming the key and what is allowed; --set overrides; [sweep.vary]; the derived default of
-// contact.wall_restitution; the resolved TOML that every output stores.
+// once, each naming the key and what is allowed; --set overrides; [sweep.vary]; the derived default
+// of contact.wall_restitution; the resolved TOML that every output stores.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -145,11 +145,13 @@ TEST(CaseRange, OutOfRangeNamesKeyValueAndAllowedInterval) {
 }
 
 TEST(CaseRange, BoundsAreInclusiveOrExclusiveAsDeclared) {
-  EXPECT_EQ(Case::from_string("[contact]\nrestitution = 1.0\n", "t").real("contact.restitution"), 1.0);
+  EXPECT_EQ(Case::from_string("[contact]\nrestitution = 1.0\n", "t").real("contact.restitution"),
+            1.0);
   EXPECT_TRUE(contains(problem("[protocol]\nrest_threshold = 1.0\n"), "protocol.rest_threshold"));
   EXPECT_EQ(allowed("protocol.rest_threshold").back(), ')');
-  EXPECT_EQ(Case::from_string("[output]\nsample_interval = 0.0\n", "t").real("output.sample_interval"),
-            0.0);
+  EXPECT_EQ(
+      Case::from_string("[output]\nsample_interval = 0.0\n", "t").real("output.sample_interval"),
+      0.0);
   EXPECT_EQ(allowed("output.sample_interval").front(), '[');
 }
 
@@ -209,11 +211,11 @@ TEST(CaseSyntax, EveryProblemIsReportedAtOnce) {
 // --set overrides
 
 TEST(CaseSet, OverridesOfEachType) {
-  const Case c = Case::from_string("[contact]\nrestitution = 0.5\n[scene]\nn_particles = 2\n", "t",
-                                   {"contact.restitution=0.7", "scene.n_particles=3",
-                                    "integrator.skip_free_flight=false", "tap.waveform=raised_cosine",
-                                    "output.name=\"my run\"", "output.directory=/tmp/some dir/x",
-                                    "scene.gravity = 9"});
+  const Case c = Case::from_string(
+      "[contact]\nrestitution = 0.5\n[scene]\nn_particles = 2\n", "t",
+      {"contact.restitution=0.7", "scene.n_particles=3", "integrator.skip_free_flight=false",
+       "tap.waveform=raised_cosine", "output.name=\"my run\"", "output.directory=/tmp/some dir/x",
+       "scene.gravity = 9"});
   EXPECT_EQ(c.real("contact.restitution"), 0.7);
   EXPECT_EQ(c.integer("scene.n_particles"), 3);
   EXPECT_FALSE(c.boolean("integrator.skip_free_flight"));
@@ -256,7 +258,8 @@ TEST(CaseSweep, AxesFromTheFileAndPointCount) {
   EXPECT_EQ(s.axes[0].key, "contact.restitution");
   EXPECT_EQ(s.axes[1].key, "scene.n_particles");
   EXPECT_EQ(s.axes[0].values, (std::vector<Value>{0.5, 0.9}));
-  EXPECT_EQ(s.axes[1].values, (std::vector<Value>{std::int64_t{1}, std::int64_t{2}, std::int64_t{3}}));
+  EXPECT_EQ(s.axes[1].values,
+            (std::vector<Value>{std::int64_t{1}, std::int64_t{2}, std::int64_t{3}}));
   EXPECT_EQ(s.point_count(), 6u);
   EXPECT_EQ(s.ensemble, 3);
   EXPECT_EQ(s.perturbation, 1e-8);
@@ -313,8 +316,8 @@ TEST(CaseSweep, VaryNotATable) {
 }
 
 TEST(CaseSweep, VaryBySet) {
-  const Case c = Case::from_string("", "t", {"sweep.vary.scene.n_particles=[1,2,3]",
-                                             "sweep.vary.contact.restitution=0.7"});
+  const Case c = Case::from_string(
+      "", "t", {"sweep.vary.scene.n_particles=[1,2,3]", "sweep.vary.contact.restitution=0.7"});
   ASSERT_EQ(c.sweep().axes.size(), 2u);
   EXPECT_EQ(c.sweep().axes[0].key, "scene.n_particles");
   EXPECT_EQ(c.sweep().axes[0].values,
@@ -330,8 +333,8 @@ TEST(CaseSweep, VaryBySet) {
 }
 
 TEST(CaseSweep, WithoutSweepDropsTheAxes) {
-  const Case c = Case::from_string("[sweep]\nensemble = 4\n[sweep.vary]\n\"scene.n_particles\" = [1, 2]\n",
-                                   "t");
+  const Case c = Case::from_string(
+      "[sweep]\nensemble = 4\n[sweep.vary]\n\"scene.n_particles\" = [1, 2]\n", "t");
   const Case one = c.without_sweep();
   EXPECT_TRUE(one.sweep().axes.empty());
   EXPECT_EQ(one.sweep().ensemble, 1);
@@ -343,13 +346,16 @@ TEST(CaseSweep, WithoutSweepDropsTheAxes) {
 // The derived default: contact.wall_restitution follows contact.restitution
 
 TEST(CaseDerived, WallRestitutionFollowsRestitutionWhenAbsent) {
-  EXPECT_EQ(Case::from_string("[contact]\nrestitution = 0.6\n", "t").real("contact.wall_restitution"),
-            0.6);
-  EXPECT_EQ(Case::from_string("", "t", {"contact.restitution=0.7"}).real("contact.wall_restitution"),
-            0.7);
+  EXPECT_EQ(
+      Case::from_string("[contact]\nrestitution = 0.6\n", "t").real("contact.wall_restitution"),
+      0.6);
+  EXPECT_EQ(
+      Case::from_string("", "t", {"contact.restitution=0.7"}).real("contact.wall_restitution"),
+      0.7);
   const Case d = Case::from_string("", "t");
   EXPECT_EQ(d.real("contact.wall_restitution"), d.real("contact.restitution"));
-  EXPECT_EQ(d.real("contact.restitution"), std::get<double>(find_key("contact.restitution")->default_value));
+  EXPECT_EQ(d.real("contact.restitution"),
+            std::get<double>(find_key("contact.restitution")->default_value));
 }
 
 TEST(CaseDerived, ExplicitWallRestitutionStays) {
@@ -367,12 +373,13 @@ TEST(CaseDerived, WithFollowsUnlessExplicit) {
   EXPECT_EQ(a.real("contact.wall_restitution"), 0.7);
   EXPECT_EQ(follows.real("contact.wall_restitution"), 0.6);  // with() returns a copy
 
-  const Case fixed = Case::from_string("[contact]\nrestitution = 0.6\nwall_restitution = 0.9\n", "t");
+  const Case fixed =
+      Case::from_string("[contact]\nrestitution = 0.6\nwall_restitution = 0.9\n", "t");
   EXPECT_EQ(fixed.with("contact.restitution", Value{0.7}).real("contact.wall_restitution"), 0.9);
 
   // Set through with() itself: explicit from then on.
-  const Case w = follows.with("contact.wall_restitution", Value{0.8}).with("contact.restitution",
-                                                                           Value{0.5});
+  const Case w =
+      follows.with("contact.wall_restitution", Value{0.8}).with("contact.restitution", Value{0.5});
   EXPECT_EQ(w.real("contact.wall_restitution"), 0.8);
   EXPECT_EQ(w.real("contact.restitution"), 0.5);
 }
@@ -432,7 +439,8 @@ Case rich_case() {
       "[scene]\nn_particles = 3\ngravity = 9.80665\n"
       "[particles]\ndiameter = 0.004\n"
       "[contact]\nrestitution = 0.7\ncontact_time = 2.5e-5\nclip_attractive = true\n"
-      "[tap]\nwaveform = \"raised_cosine\"\namplitude_over_d = 0.3\namplitude_relative_shift = -1e-9\n"
+      "[tap]\nwaveform = \"raised_cosine\"\namplitude_over_d = 0.3\namplitude_relative_shift = "
+      "-1e-9\n"
       "[protocol]\nmax_time = 1000\nrest_threshold = 0.1\n"
       "[output]\nname = \"a \\\"quoted\\\" \\\\ name\"\ndirectory = \"/tmp/x y\"\n"
       "sample_interval = 0.0\n"
@@ -473,9 +481,9 @@ TEST(CaseToml, DefaultCaseAndAwkwardRealsRoundTrip) {
   expect_same_case(d, Case::from_string(d.to_toml(), "t"));
   // Reals that need all 17 digits, tiny, huge and integral values.
   const Case c = Case::from_string("", "t",
-                                   {"contact.restitution=0.1234567890123456789", "scene.gravity=1000",
-                                    "protocol.relax_kinetic_tol=4.9e-300", "protocol.max_time=1e7",
-                                    "contact.contact_time=3e-5"});
+                                   {"contact.restitution=0.1234567890123456789",
+                                    "scene.gravity=1000", "protocol.relax_kinetic_tol=4.9e-300",
+                                    "protocol.max_time=1e7", "contact.contact_time=3e-5"});
   const Case back = Case::from_string(c.to_toml(), "t");
   expect_same_case(c, back);
   EXPECT_EQ(back.real("protocol.relax_kinetic_tol"), 4.9e-300);

@@ -10,7 +10,8 @@
 namespace tapdecay::core {
 namespace {
 
-std::vector<std::string> problems(std::string_view toml, const std::vector<std::string>& sets = {}) {
+std::vector<std::string> problems(std::string_view toml,
+                                  const std::vector<std::string>& sets = {}) {
   try {
     (void)Case::from_string(toml, "test.toml", sets);
   } catch (const InputError& e) {
@@ -24,7 +25,8 @@ std::vector<std::string> problems(std::string_view toml, const std::vector<std::
 // (fmt_real appends ".0" to integral bounds) and "one of a, b".
 TEST(CaseKnownBugs, AllowedTextMatchesTheDocumentedFormat) {
   EXPECT_EQ(find_key("contact.restitution")->allowed(), "(0, 1]");
-  EXPECT_EQ(find_key("tap.waveform")->allowed(), "one of: half_sine, raised_cosine, launch_velocity");
+  EXPECT_EQ(find_key("tap.waveform")->allowed(),
+            "one of: half_sine, raised_cosine, launch_velocity");
   const auto above = problems("[contact]\nrestitution = 1.5\n");
   ASSERT_EQ(above.size(), 1u);
   EXPECT_NE(above[0].find("(0, 1]"), std::string::npos) << above[0];
@@ -33,17 +35,17 @@ TEST(CaseKnownBugs, AllowedTextMatchesTheDocumentedFormat) {
   EXPECT_NE(zero[0].find("(0, 1]"), std::string::npos) << zero[0];
 }
 
-// Sweeping a sweep.* key is refused with "did you mean 'sweep.ensemble'?": the suggestion is the key
-// the user wrote. The message should say that sweep keys cannot be swept.
+// Sweeping a sweep.* key is refused with "did you mean 'sweep.ensemble'?": the suggestion is the
+// key the user wrote. The message should say that sweep keys cannot be swept.
 TEST(CaseKnownBugs, SweptSweepKeyDoesNotSuggestItself) {
   const auto p = problems("[sweep.vary]\n\"sweep.ensemble\" = [1, 2]\n");
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(p[0].find("did you mean 'sweep.ensemble'"), std::string::npos) << p[0];
 }
 
-// In TOML, `scene.n_particles = [1, 2]` under [sweep.vary] is a dotted key (a table scene with a key
-// n_particles). The loader takes only quoted keys there and reports "unknown key 'scene'; did you
-// mean 'scene.type'?", while dotted keys work everywhere else in a case file.
+// In TOML, `scene.n_particles = [1, 2]` under [sweep.vary] is a dotted key (a table scene with a
+// key n_particles). The loader takes only quoted keys there and reports "unknown key 'scene'; did
+// you mean 'scene.type'?", while dotted keys work everywhere else in a case file.
 TEST(CaseKnownBugs, DottedKeysInSweepVary) {
   const Case c = Case::from_string("[sweep.vary]\nscene.n_particles = [1, 2]\n", "t");
   ASSERT_EQ(c.sweep().axes.size(), 1u);
@@ -51,7 +53,8 @@ TEST(CaseKnownBugs, DottedKeysInSweepVary) {
 }
 
 // format_value() escapes only " and \: a string with a newline (legal in a case file as "\n") is
-// written raw into a basic string, and the resolved text stored in every run file is not valid TOML.
+// written raw into a basic string, and the resolved text stored in every run file is not valid
+// TOML.
 TEST(CaseKnownBugs, StringWithControlCharactersRoundTrips) {
   const Case c = Case::from_string("[output]\nname = \"two\\nlines\\u0001\"\n", "t");
   ASSERT_EQ(c.string("output.name"), "two\nlines\x01");

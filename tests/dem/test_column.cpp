@@ -1,6 +1,6 @@
-// The tapped column against independent references: the static equilibrium, the closed-form bouncing
-// ball (N = 1), energy conservation at eps = 1, the impulsive launch, and free-flight skipping against
-// plain stepping (ensembles for N > 2, whose tau_r is chaotic).
+// The tapped column against independent references: the static equilibrium, the closed-form
+// bouncing ball (N = 1), energy conservation at eps = 1, the impulsive launch, and free-flight
+// skipping against plain stepping (ensembles for N > 2, whose tau_r is chaotic).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -56,7 +56,8 @@ class FlightEnergies : public Observer {
 };
 
 TEST(Column, EquilibriumIsStaticAndTouchingStartSettlesToIt) {
-  // Closed form: the contact below particle i carries (N - i) m g. Velocity-Verlet keeps it at rest.
+  // Closed form: the contact below particle i carries (N - i) m g. Velocity-Verlet keeps it at
+  // rest.
   const auto p = params({"scene.n_particles=4", "contact.restitution=0.5"});
   Column1D eq(4, p.diameter, p.mass, p.gravity, p.law);
   eq.place_at_equilibrium();
@@ -95,8 +96,9 @@ TEST(Column, SingleBallRestTimeMatchesTheClosedFormBouncingBall) {
                              "tap.amplitude_over_d=" + std::to_string(ad)});
       const TapResult r = run_dem(p);
       ASSERT_TRUE(r.at_rest);
-      const double cf = bouncing_ball_rest_time(r.launch_time, r.launch_velocity, eps, p.gravity,
-                                                p.contact_time, r.v_peak, p.protocol.rest_threshold);
+      const double cf =
+          bouncing_ball_rest_time(r.launch_time, r.launch_velocity, eps, p.gravity, p.contact_time,
+                                  r.v_peak, p.protocol.rest_threshold);
       EXPECT_NEAR(r.tau_r / cf, 1.0, 0.005) << "eps " << eps << " A/d " << ad;
     }
   }
@@ -104,8 +106,8 @@ TEST(Column, SingleBallRestTimeMatchesTheClosedFormBouncingBall) {
 
 TEST(Column, ImpulsiveTapLaunchesASingleBallAtOnePlusEpsTimesVPeak) {
   // A ball at rest struck by a wall moving at v_peak leaves at (1 + eps) v_peak; the wall barely
-  // decelerates during one contact (A omega^2 t_c << v_peak), so the flight energy is (1 + eps)^2 E0.
-  // E_max can exceed it: during the strike the dashpot has not yet taken its whole share.
+  // decelerates during one contact (A omega^2 t_c << v_peak), so the flight energy is (1 + eps)^2
+  // E0. E_max can exceed it: during the strike the dashpot has not yet taken its whole share.
   for (double eps : {0.7, 0.9, 0.98}) {
     const auto p = params({"scene.n_particles=1", "contact.restitution=" + std::to_string(eps)});
     const TapResult r = run_dem(p);
@@ -118,22 +120,22 @@ TEST(Column, ImpulsiveTapLaunchesASingleBallAtOnePlusEpsTimesVPeak) {
 }
 
 TEST(Column, PrescribedLaunchVelocityMeetsTheTheorysAssumption) {
-  const auto p = params({"scene.n_particles=1", "tap.waveform=launch_velocity",
-                         "contact.restitution=0.9"});
+  const auto p =
+      params({"scene.n_particles=1", "tap.waveform=launch_velocity", "contact.restitution=0.9"});
   const TapResult r = run_dem(p);
   EXPECT_NEAR(r.launch_velocity / r.v_peak, 1.0, 1e-3);
   EXPECT_NEAR(r.e_max / r.e0, 1.0, 1e-3);
 }
 
 TEST(Column, ElasticBallConservesEnergyOver1000Bounces) {
-  // eps = 1: flights conserve E exactly (velocity-Verlet is exact under constant gravity); a contact
-  // changes E only through the steps that straddle its start and end. Their second-order errors
-  // cancel by the time symmetry of the scheme, leaving |Delta E|/E <= C (omega dt)^4 per bounce,
-  // omega = pi/t_c; a scan of entry phases gives C ~ 2, we allow C = 4 per bounce, and the sum over
-  // the bounces for the whole run.
-  const auto p = params({"scene.n_particles=1", "contact.restitution=1.0",
-                         "tap.waveform=launch_velocity", "tap.amplitude_over_d=0.2",
-                         "protocol.max_time=40", "output.sample_interval=2e-3"});
+  // eps = 1: flights conserve E exactly (velocity-Verlet is exact under constant gravity); a
+  // contact changes E only through the steps that straddle its start and end. Their second-order
+  // errors cancel by the time symmetry of the scheme, leaving |Delta E|/E <= C (omega dt)^4 per
+  // bounce, omega = pi/t_c; a scan of entry phases gives C ~ 2, we allow C = 4 per bounce, and the
+  // sum over the bounces for the whole run.
+  const auto p =
+      params({"scene.n_particles=1", "contact.restitution=1.0", "tap.waveform=launch_velocity",
+              "tap.amplitude_over_d=0.2", "protocol.max_time=40", "output.sample_interval=2e-3"});
   FlightEnergies obs;
   const TapResult r = run_dem(p, &obs);
   EXPECT_FALSE(r.at_rest);
@@ -148,7 +150,8 @@ TEST(Column, ElasticBallConservesEnergyOver1000Bounces) {
 }
 
 TEST(Column, EnergyStartsAtZeroAndReachesThreshold) {
-  const auto p = params({"scene.n_particles=3", "contact.restitution=0.9", "output.sample_interval=1e-3"});
+  const auto p =
+      params({"scene.n_particles=3", "contact.restitution=0.9", "output.sample_interval=1e-3"});
   struct First : Observer {
     double e0 = -1;
     void sample(const Sample& s) override {
@@ -166,17 +169,18 @@ TEST(Column, SkippingReproducesPlainSteppingToRoundOff) {
   // Skipping lands on the step grid one step before a contact, and velocity-Verlet is exact under
   // gravity alone, so it reproduces plain stepping up to round-off. Plain stepping itself drifts by
   // round-off: it adds the same increment -g dt/2 to v at every half kick, and the rounding of a
-  // constant increment is biased (~1e-11 m/s after 1e6 kicks). Through the first flight the two agree
-  // to that level (N = 1); collisions inside the bed amplify it (N = 3). After a few landings a
-  // round-off change can move a contact's first step across the grid, which changes its restitution
-  // by ~4e-3 (test_contact.cpp): from there on only ensembles compare (next test).
+  // constant increment is biased (~1e-11 m/s after 1e6 kicks). Through the first flight the two
+  // agree to that level (N = 1); collisions inside the bed amplify it (N = 3). After a few landings
+  // a round-off change can move a contact's first step across the grid, which changes its
+  // restitution by ~4e-3 (test_contact.cpp): from there on only ensembles compare (next test).
   struct Case {
     int n;
     double max_time, tol_z, tol_v;
   };
   for (const Case k : {Case{1, 0.15, 1e-11, 1e-10}, Case{3, 0.15, 1e-9, 1e-8}}) {
-    auto on = params({"scene.n_particles=" + std::to_string(k.n), "contact.restitution=0.9",
-                      "tap.amplitude_over_d=0.5", "protocol.max_time=" + std::to_string(k.max_time)});
+    auto on =
+        params({"scene.n_particles=" + std::to_string(k.n), "contact.restitution=0.9",
+                "tap.amplitude_over_d=0.5", "protocol.max_time=" + std::to_string(k.max_time)});
     auto off = on;
     off.protocol.skip_free_flight = false;
     const TapResult a = run_dem(on), b = run_dem(off);

@@ -3,11 +3,11 @@
 // base, Newton's third law.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
 #include <vector>
-#include <algorithm>
 
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/dem/column1d.hpp"
@@ -78,9 +78,9 @@ Collision pair_collision(double eps, double dt, double phase) {
 }
 
 // The restitution depends on where within a step the contact begins: for most entry phases the
-// contact lasts t_c/dt steps; in a narrow band it ends one step early and skips the last (attractive)
-// dashpot pull, giving a larger e. The median is the typical collision, which is what a single
-// collision in a peer code shows.
+// contact lasts t_c/dt steps; in a narrow band it ends one step early and skips the last
+// (attractive) dashpot pull, giving a larger e. The median is the typical collision, which is what
+// a single collision in a peer code shows.
 double median_restitution(bool base, double eps, double dt) {
   std::vector<double> e;
   const int n = 64;
@@ -167,8 +167,8 @@ TEST(Contact, NewtonsThirdLawHoldsForAnyOverlapsAndVelocities) {
 }
 
 TEST(Contact, StabilityLimitIsTheGershgorinBoundOfTheChain) {
-  // Interior row: omega^2 = 4 k_pp/m = 2 (pi^2 + ln^2 eps)/t_c^2, gamma = 4 zeta_pp/m = -4 ln eps/t_c;
-  // h_max = (sqrt(gamma^2 + 4 omega^2) - gamma)/omega^2, and 2/omega for eps = 1.
+  // Interior row: omega^2 = 4 k_pp/m = 2 (pi^2 + ln^2 eps)/t_c^2, gamma = 4 zeta_pp/m = -4 ln
+  // eps/t_c; h_max = (sqrt(gamma^2 + 4 omega^2) - gamma)/omega^2, and 2/omega for eps = 1.
   const double m = sphere_mass(kD, kRho);
   for (double eps : {1.0, 0.9, 0.1}) {
     Column1D c(5, kD, m, 9.81, law(m, eps, eps));
@@ -183,8 +183,8 @@ TEST(Contact, StabilityLimitIsTheGershgorinBoundOfTheChain) {
 
 TEST(Contact, TheLimitIsSharpForAPersistentContact) {
   // A ball pressed into the base by a strong gravity (equilibrium overlap 1e-6 m) and displaced by
-  // 1e-9 m stays in contact: a linear damped oscillator. Just below the limit the displacement stays
-  // bounded, just above it grows without bound.
+  // 1e-9 m stays in contact: a linear damped oscillator. Just below the limit the displacement
+  // stays bounded, just above it grows without bound.
   const double m = sphere_mass(kD, kRho);
   for (double eps : {1.0, 0.3}) {
     const auto l = law(m, eps, eps);

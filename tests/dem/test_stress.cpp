@@ -1,6 +1,7 @@
-// Stability stress suite (label "stress"): eps from 0.1 to 1, A/d up to 10, N up to 100, and dt near
-// and past the stability limit. In every run: no NaN, the energy never exceeds what the tap can inject,
-// and a run either comes to rest, reaches max_time, or stops with a diagnostic naming where and why.
+// Stability stress suite (label "stress"): eps from 0.1 to 1, A/d up to 10, N up to 100, and dt
+// near and past the stability limit. In every run: no NaN, the energy never exceeds what the tap
+// can inject, and a run either comes to rest, reaches max_time, or stops with a diagnostic naming
+// where and why.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -38,8 +39,8 @@ TEST(Stress, RestitutionFrom0p1To1) {
   for (double eps : {0.1, 0.3, 0.5, 0.7, 0.9, 0.99}) {
     for (int n : {1, 5, 20}) {
       const std::string what = "eps " + num(eps) + " N " + std::to_string(n);
-      const auto p = params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n),
-                             "tap.amplitude_over_d=1"});
+      const auto p = params({"contact.restitution=" + num(eps),
+                             "scene.n_particles=" + std::to_string(n), "tap.amplitude_over_d=1"});
       const TapResult r = run_dem(p);
       expect_sane(r, what);
       EXPECT_TRUE(r.at_rest) << what;
@@ -70,8 +71,8 @@ TEST(Stress, LargeAmplitudeAndManyParticles) {
 
 TEST(Stress, ManyParticlesLowAndHighRestitution) {
   for (double eps : {0.5, 0.98}) {
-    const auto p = params({"contact.restitution=" + num(eps), "scene.n_particles=100",
-                           "tap.amplitude_over_d=2"});
+    const auto p = params(
+        {"contact.restitution=" + num(eps), "scene.n_particles=100", "tap.amplitude_over_d=2"});
     const TapResult r = run_dem(p);
     expect_sane(r, "N 100 eps " + num(eps));
     EXPECT_TRUE(r.at_rest);
@@ -84,11 +85,14 @@ TEST(Stress, StepNearTheStabilityLimitStaysFinite) {
   // ends at rest or at max_time. The energy bound holds only for resolved contacts (next test).
   for (double eps : {0.1, 0.5, 0.9, 1.0}) {
     for (int n : {1, 10}) {
-      auto base = params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n)});
-      const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, make_scene(base));
+      auto base =
+          params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n)});
+      const double limit =
+          std::visit([](const auto& s) { return s.stability_limit(); }, make_scene(base));
       const double dt_over_tc = 0.9 * limit / base.contact_time;
-      const auto p = params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n),
-                             "integrator.dt_over_tc=" + num(dt_over_tc), "protocol.max_time=20"});
+      const auto p =
+          params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n),
+                  "integrator.dt_over_tc=" + num(dt_over_tc), "protocol.max_time=20"});
       const std::string what = "eps " + num(eps) + " N " + std::to_string(n);
       TapResult r;
       ASSERT_NO_THROW(r = run_dem(p)) << what;
@@ -101,8 +105,9 @@ TEST(Stress, StepNearTheStabilityLimitStaysFinite) {
 TEST(Stress, TenStepsPerContactKeepTheEnergyBounded) {
   for (double eps : {0.1, 0.5, 0.9, 1.0}) {
     for (int n : {1, 10}) {
-      const auto p = params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n),
-                             "integrator.dt_over_tc=0.1", "protocol.max_time=20"});
+      const auto p =
+          params({"contact.restitution=" + num(eps), "scene.n_particles=" + std::to_string(n),
+                  "integrator.dt_over_tc=0.1", "protocol.max_time=20"});
       expect_sane(run_dem(p), "dt t_c/10, eps " + num(eps) + " N " + std::to_string(n));
     }
   }
@@ -122,8 +127,8 @@ TEST(Stress, StepPastTheLimitIsRefusedWithTheLimit) {
 
 TEST(Stress, RunPastTheLimitStopsWithADiagnostic) {
   // Forced past the limit, the chain blows up; the run must stop with where and why, not garbage.
-  const auto p = params({"scene.n_particles=10", "integrator.dt_over_tc=0.9",
-                         "integrator.allow_unstable=true"});
+  const auto p = params(
+      {"scene.n_particles=10", "integrator.dt_over_tc=0.9", "integrator.allow_unstable=true"});
   try {
     run_dem(p);
     FAIL() << "an unstable run completed";
@@ -131,7 +136,8 @@ TEST(Stress, RunPastTheLimitStopsWithADiagnostic) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("t = "), std::string::npos) << msg;
     EXPECT_TRUE(msg.find("particle") != std::string::npos) << msg;
-    EXPECT_TRUE(msg.find("overlap") != std::string::npos || msg.find("non-finite") != std::string::npos)
+    EXPECT_TRUE(msg.find("overlap") != std::string::npos ||
+                msg.find("non-finite") != std::string::npos)
         << msg;
   }
 }

@@ -1,6 +1,6 @@
-// The HDF5 layer (include/tapdecay/io/hdf5.hpp): what is written reads back exactly, errors name what
-// is missing, appended datasets survive chunk boundaries, and writers in several threads (serialised
-// through hdf5_mutex) do not corrupt each other.
+// The HDF5 layer (include/tapdecay/io/hdf5.hpp): what is written reads back exactly, errors name
+// what is missing, appended datasets survive chunk boundaries, and writers in several threads
+// (serialised through hdf5_mutex) do not corrupt each other.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -45,8 +45,8 @@ class Hdf5 : public ::testing::Test {
     f();
   } catch (const std::runtime_error& e) {
     if (std::string(e.what()).find(name) != std::string::npos) return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << "message '" << e.what() << "' does not name '" << name
-                                         << "'";
+    return ::testing::AssertionFailure()
+           << "message '" << e.what() << "' does not name '" << name << "'";
   }
   return ::testing::AssertionFailure() << "no std::runtime_error";
 }
@@ -129,8 +129,8 @@ TEST_F(Hdf5, AttributesRoundTrip) {
 }
 
 TEST_F(Hdf5, DatasetsRoundTrip) {
-  const std::vector<double> reals{0.0, -1.5, 1e-300, 1e300, std::numeric_limits<double>::infinity(),
-                                  0.1 + 0.2};
+  const std::vector<double> reals{
+      0.0, -1.5, 1e-300, 1e300, std::numeric_limits<double>::infinity(), 0.1 + 0.2};
   const std::vector<std::int64_t> i64{0, -1, std::numeric_limits<std::int64_t>::max(),
                                       std::numeric_limits<std::int64_t>::min(), 42};
   const std::vector<std::int32_t> i32{0, -1, std::numeric_limits<std::int32_t>::max(),
@@ -162,7 +162,8 @@ TEST_F(Hdf5, DatasetsRoundTrip) {
   EXPECT_TRUE(f.read_integers("empty_ints").empty());
   EXPECT_TRUE(f.read_strings("empty_strings").empty());
   EXPECT_EQ(dims_of(f, "reals"), (std::vector<hsize_t>{reals.size()}));
-  EXPECT_EQ(f.open_group("series").open_group("inner").read_reals("x"), (std::vector<double>{1.0, 2.0}));
+  EXPECT_EQ(f.open_group("series").open_group("inner").read_reals("x"),
+            (std::vector<double>{1.0, 2.0}));
   EXPECT_EQ(f.read_reals("series/inner/x"), (std::vector<double>{1.0, 2.0}));
   EXPECT_TRUE(f.has("series/inner/x"));
 }
@@ -171,7 +172,8 @@ TEST_F(Hdf5, WriteMatrixHasRowsByColumnsInRowMajorOrder) {
   const std::size_t rows = 3, cols = 4;
   std::vector<double> m;
   for (std::size_t r = 0; r < rows; ++r)
-    for (std::size_t c = 0; c < cols; ++c) m.push_back(10.0 * static_cast<double>(r) + static_cast<double>(c));
+    for (std::size_t c = 0; c < cols; ++c)
+      m.push_back(10.0 * static_cast<double>(r) + static_cast<double>(c));
   {
     File f(path("m.h5"), File::Mode::create);
     f.write_matrix("z", rows, cols, m);
@@ -319,7 +321,8 @@ TEST_F(Hdf5, ConcurrentWritersToDifferentFiles) {
       ASSERT_EQ(k[i], static_cast<std::int64_t>(i) * (t + 1)) << "thread " << t << " sample " << i;
     }
     EXPECT_EQ(f.read_reals("direct").size(), kSamples / 100);
-    EXPECT_EQ(f.read_strings("labels"), std::vector<std::string>(50, "thread " + std::to_string(t)));
+    EXPECT_EQ(f.read_strings("labels"),
+              std::vector<std::string>(50, "thread " + std::to_string(t)));
     EXPECT_EQ(dims_of(f, "m"), (std::vector<hsize_t>{2, 3}));
   }
 }

@@ -11,7 +11,8 @@
 
 namespace tapdecay::app {
 
-// The scalar outcome of one run: what /summary of a run file holds and what a sweep table row holds.
+// The scalar outcome of one run: what /summary of a run file holds and what a sweep table row
+// holds.
 struct RunRecord {
   std::string status;   // "at_rest", "not_at_rest" or "failed"
   std::string message;  // the diagnostic of a failed run
@@ -26,7 +27,7 @@ struct RunRecord {
 };
 
 struct RunOptions {
-  std::filesystem::path file;      // run file to write; empty: no file
+  std::filesystem::path file;         // run file to write; empty: no file
   dem::Observer* progress = nullptr;  // forwarded progress reports
 };
 
@@ -35,7 +36,8 @@ struct RunOptions {
 // (no file is left behind then).
 RunRecord run_case(const core::Case& c, const RunOptions& options);
 
-// The run file's path for a case: output.directory/output.name.h5 (name from the case file if empty).
+// The run file's path for a case: output.directory/output.name.h5 (name from the case file if
+// empty).
 std::filesystem::path run_file_path(const core::Case& c);
 std::string run_name(const core::Case& c);
 

@@ -1,6 +1,7 @@
-// Sweeps: every point of the case's [sweep.vary] product, each run sweep.ensemble times, in parallel;
-// one results table (HDF5 and CSV); points already done are read back, not rerun; a failing point is
-// reported and does not stop the others. When scene.n_particles is swept, Eq. 5 is fitted per data set.
+// Sweeps: every point of the case's [sweep.vary] product, each run sweep.ensemble times, in
+// parallel; one results table (HDF5 and CSV); points already done are read back, not rerun; a
+// failing point is reported and does not stop the others. When scene.n_particles is swept, Eq. 5 is
+// fitted per data set.
 #pragma once
 
 #include <filesystem>
@@ -46,8 +47,8 @@ struct SweepFitRow {
   double reduced_chi2 = 0;
   int n_points = 0;
   bool converged = false;
-  // Eq. 5 with gamma held at the theory's value (Eq. 7: launch at v_peak) and at the launch-corrected
-  // 2 v_launch/g, alpha and beta free: how the paper's model fixes gamma.
+  // Eq. 5 with gamma held at the theory's value (Eq. 7: launch at v_peak) and at the
+  // launch-corrected 2 v_launch/g, alpha and beta free: how the paper's model fixes gamma.
   double gamma_theory = 0, beta_gamma_theory = 0, beta_gamma_theory_err = 0;
   double gamma_launch = 0, beta_gamma_launch = 0, beta_gamma_launch_err = 0;
 };
@@ -78,7 +79,8 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options);
 // Aggregation and fits from run rows (also used on tables read back).
 std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys,
                                             const std::vector<SweepRunRow>& runs);
-SweepFits fit_points(const std::vector<std::string>& keys, const std::vector<SweepPointRow>& points);
+SweepFits fit_points(const std::vector<std::string>& keys,
+                     const std::vector<SweepPointRow>& points);
 std::string format_fits(const SweepFits& fits);
 
 }  // namespace tapdecay::app

@@ -1,5 +1,6 @@
-// Case files (TOML): the schema of every key, strict validation, --set overrides, sweeps, and the fully
-// resolved case that every output stores. docs/cases.md documents the keys (generated from schema()).
+// Case files (TOML): the schema of every key, strict validation, --set overrides, sweeps, and the
+// fully resolved case that every output stores. docs/cases.md documents the keys (generated from
+// schema()).
 #pragma once
 
 #include <cstdint>
@@ -43,8 +44,9 @@ std::string nearest_key(std::string_view path);
 std::string format_value(const Value& v);  // TOML literal
 std::string_view type_name(Type t);
 
-// A sweep: the Cartesian product of the listed values of each axis, each point run `ensemble` times with
-// tap.amplitude_relative_shift = member * perturbation (the chaotic spread of tau_r, issue #2).
+// A sweep: the Cartesian product of the listed values of each axis, each point run `ensemble` times
+// with tap.amplitude_relative_shift = member * perturbation (the chaotic spread of tau_r, issue
+// #2).
 struct SweepAxis {
   std::string key;
   std::vector<Value> values;
@@ -61,7 +63,8 @@ class Case {
  public:
   // Parse, apply overrides ("key=value", value in TOML syntax or a bare string), fill defaults and
   // validate. Throws InputError listing every problem.
-  static Case from_file(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+  static Case from_file(const std::filesystem::path& file,
+                        const std::vector<std::string>& overrides = {});
   static Case from_string(std::string_view toml_text, std::string_view source_name,
                           const std::vector<std::string>& overrides = {});
 

@@ -1,6 +1,6 @@
 // The 1D column scene: N spheres stacked on a base, each touching only its neighbours below and
-// above (no neighbour search). Holds the particle state as arrays and supplies the scene policy of the
-// DEM loop (engine.hpp): forces, integration sweeps, energies and exact free-flight prediction.
+// above (no neighbour search). Holds the particle state as arrays and supplies the scene policy of
+// the DEM loop (engine.hpp): forces, integration sweeps, energies and exact free-flight prediction.
 #pragma once
 
 #include <cstdint>
@@ -39,8 +39,8 @@ struct ContactSweep {
   int new_pair = 0;             // pair contacts that opened since the previous evaluation
   int new_wall = 0;
   bool base_contact = false;
-  double max_overlap = 0.0;     // largest overlap, m
-  int max_overlap_index = -1;   // contact index: 0 base, i+1 pair (i, i+1)
+  double max_overlap = 0.0;    // largest overlap, m
+  int max_overlap_index = -1;  // contact index: 0 base, i+1 pair (i, i+1)
 };
 
 class Column1D {
@@ -56,8 +56,8 @@ class Column1D {
   double gravity() const { return g_; }
   const LinearSpringDashpot& law() const { return law_; }
 
-  // Static equilibrium of the linear law under gravity on a base at z = 0: the contact below particle
-  // i carries the weight of the particles above it, delta = (weight above) / k.
+  // Static equilibrium of the linear law under gravity on a base at z = 0: the contact below
+  // particle i carries the weight of the particles above it, delta = (weight above) / k.
   void place_at_equilibrium();
   // Spheres touching at zero overlap, at rest; they settle dynamically.
   void place_touching();

@@ -21,16 +21,16 @@
 namespace tapdecay::dem {
 
 struct Protocol {
-  double dt = 0.0;                 // s
+  double dt = 0.0;  // s
   bool start_at_equilibrium = true;
-  double relax_max_time = 2.0;     // s
+  double relax_max_time = 2.0;       // s
   double relax_kinetic_tol = 1e-16;  // fraction of N m g d
-  double rest_threshold = 1e-5;    // E_r / E0
-  double max_time = 1000.0;        // s
+  double rest_threshold = 1e-5;      // E_r / E0
+  double max_time = 1000.0;          // s
   bool skip_free_flight = true;
-  double sample_interval = 0.0;    // s; 0: no samples
+  double sample_interval = 0.0;  // s; 0: no samples
   bool trajectories = false;
-  double max_overlap = 0.0;        // m; a larger overlap stops the run
+  double max_overlap = 0.0;  // m; a larger overlap stops the run
 };
 
 // One sample of the time series. Energies are relative to the relaxed rest state, J.
@@ -52,16 +52,16 @@ class Observer {
 struct TapResult {
   bool at_rest = false;
   double tau_r = std::numeric_limits<double>::quiet_NaN();  // s, from the start of the tap
-  double e0 = 0.0;              // 1/2 N m v_peak^2, J
+  double e0 = 0.0;                                          // 1/2 N m v_peak^2, J
   double e_max = 0.0, t_e_max = 0.0;
   double v_peak = 0.0;
   double launch_velocity = std::numeric_limits<double>::quiet_NaN();  // centre of mass, m/s
   double launch_time = std::numeric_limits<double>::quiet_NaN();
   std::int64_t collisions_pp = 0, collisions_pw = 0;
-  std::int64_t steps_taken = 0;     // Verlet steps after the tap
-  std::int64_t steps_plain = 0;     // steps a plain stepper would take to the same time
-  std::int64_t contact_steps = 0;   // steps with at least one active contact
-  std::int64_t skips = 0;           // free flights jumped over
+  std::int64_t steps_taken = 0;    // Verlet steps after the tap
+  std::int64_t steps_plain = 0;    // steps a plain stepper would take to the same time
+  std::int64_t contact_steps = 0;  // steps with at least one active contact
+  std::int64_t skips = 0;          // free flights jumped over
   std::int64_t relax_steps = 0;
   double relax_time = 0.0;
   bool relax_converged = false;
@@ -70,8 +70,8 @@ struct TapResult {
   std::vector<double> rest_z, final_z, final_v;
 };
 
-// One velocity-Verlet step of any scene, t -> t + dt, with the base at its state at t + dt. Returns the
-// contacts found; sum_v2, sum_z, sum_v receive the sums the energies need.
+// One velocity-Verlet step of any scene, t -> t + dt, with the base at its state at t + dt. Returns
+// the contacts found; sum_v2, sum_z, sum_v receive the sums the energies need.
 template <class Scene>
 ContactSweep verlet_step(Scene& s, const BaseState& base_next, double dt, double& sum_v2,
                          double& sum_z, double& sum_v) {
@@ -146,8 +146,8 @@ class TapRun {
       why = s_.describe_contact(c.max_overlap_index) + " overlap by " +
             std::to_string(c.max_overlap / s_.diameter()) + " d";
     if (why.empty()) why = "the energy is not finite";
-    throw SimulationError("the run stopped during " + std::string(phase) + " at t = " +
-                          std::to_string(t) + " s: " + why + " (limit " +
+    throw SimulationError("the run stopped during " + std::string(phase) +
+                          " at t = " + std::to_string(t) + " s: " + why + " (limit " +
                           std::to_string(p_.max_overlap / s_.diameter()) +
                           " d). The time step may be too large for the contact stiffness "
                           "(integrator.dt_over_tc) or the contact law is unstable.");
@@ -233,12 +233,11 @@ class TapRun {
       if constexpr (Scene::supports_free_flight) {
         if (p_.skip_free_flight && c.active == 0 && t > t_end) {
           const double tau = s_.time_to_next_contact(base_rest);
-          // Land one step before the grid point at which plain stepping would first see the contact,
-          // so that stepping resumes exactly as a plain stepper would (velocity-Verlet is exact under
-          // gravity alone).
-          std::int64_t jump = std::isfinite(tau)
-                                  ? static_cast<std::int64_t>(std::floor(tau / dt)) - 1
-                                  : max_step;
+          // Land one step before the grid point at which plain stepping would first see the
+          // contact, so that stepping resumes exactly as a plain stepper would (velocity-Verlet is
+          // exact under gravity alone).
+          std::int64_t jump =
+              std::isfinite(tau) ? static_cast<std::int64_t>(std::floor(tau / dt)) - 1 : max_step;
           jump = std::min(jump, max_step - step_index);
           if (jump >= 2) {
             const double t1 = static_cast<double>(step_index + jump) * dt;

@@ -1,5 +1,5 @@
-// Building and running a DEM case: the case loader picks one scene instantiation from a short explicit
-// list (std::variant + std::visit), so that no virtual call happens per contact.
+// Building and running a DEM case: the case loader picks one scene instantiation from a short
+// explicit list (std::variant + std::visit), so that no virtual call happens per contact.
 #pragma once
 
 #include <string>

@@ -45,7 +45,8 @@ class RaisedCosine final : public Waveform {
   double omega_, amplitude_;
 };
 
-// The base stays still; every particle starts with v_peak = 2 pi f A: the theory's assumption (Sec. III).
+// The base stays still; every particle starts with v_peak = 2 pi f A: the theory's assumption (Sec.
+// III).
 class LaunchVelocity final : public Waveform {
  public:
   LaunchVelocity(double frequency, double amplitude);

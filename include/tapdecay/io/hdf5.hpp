@@ -1,6 +1,6 @@
 // A thin RAII layer over the HDF5 C API: files, groups, attributes, 1D/2D datasets and extendible
-// (chunked, appended) 1D datasets. Debian's libhdf5 is not built thread-safe, so every call here takes
-// one process-wide lock; sweeps run many engines in threads and write through it.
+// (chunked, appended) 1D datasets. Debian's libhdf5 is not built thread-safe, so every call here
+// takes one process-wide lock; sweeps run many engines in threads and write through it.
 #pragma once
 
 #include <hdf5.h>
