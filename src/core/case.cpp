@@ -198,35 +198,26 @@ struct Loader {
     vary[key] = std::move(list);
   }
 
-  // [sweep.vary] holds key = [values] with the key quoted ("scene.n_particles") or dotted
-  // (scene.n_particles, which TOML reads as nested tables): both name the same key.
-  void walk_vary(const toml::value& table, const std::string& prefix) {
+  // Walks the tables of a case. Inside [sweep.vary] (in_vary) the path restarts: a swept key may
+  // be quoted ("scene.n_particles") or dotted (scene.n_particles, which TOML reads as nested tables).
+  void walk(const toml::value& table, const std::string& prefix, bool in_vary = false) {
     std::vector<std::string> keys;
     for (const auto& [k, _] : table.as_table()) keys.push_back(k);
     std::sort(keys.begin(), keys.end());
     for (const auto& k : keys) {
       const toml::value& v = table.as_table().at(k);
       const std::string path = prefix.empty() ? k : prefix + "." + k;
-      if (v.is_table())
-        walk_vary(v, path);
-      else
-        set_vary(path, v);
-    }
-  }
-
-  void walk(const toml::value& table, const std::string& prefix) {
-    std::vector<std::string> keys;
-    for (const auto& [k, _] : table.as_table()) keys.push_back(k);
-    std::sort(keys.begin(), keys.end());
-    for (const auto& k : keys) {
-      const toml::value& v = table.as_table().at(k);
-      const std::string path = prefix.empty() ? k : prefix + "." + k;
-      if (path == "sweep.vary") {
+      if (in_vary) {
+        if (v.is_table())
+          walk(v, path, true);
+        else
+          set_vary(path, v);
+      } else if (path == "sweep.vary") {
         if (!v.is_table()) {
           problems.push_back("sweep.vary: expected a table of key = [values]");
           continue;
         }
-        walk_vary(v, "");
+        walk(v, "", true);
       } else if (v.is_table()) {
         walk(v, path);
       } else {
