@@ -135,6 +135,19 @@ def summary_lines(results_list, tags, comb):
         if "beta_mean" in attrs:
             lines.append((f"beta, mean over the sets of {tag} as recorded in the file",
                           fmt_pm(attrs.get("beta_mean"), attrs.get("beta_sem"))))
+    # Fits with gamma held fixed (alpha, beta free): at the theory's 4 pi f A/g (Eq. 7), as the
+    # paper's model defines gamma, and at 2 v_launch/g. Written by tapdecay sweep since the columns
+    # beta_gamma_theory / beta_gamma_launch exist; older files lack them.
+    for col, what in (("beta_gamma_theory", "gamma held at 4 pi f A/g (Eq. 7)"),
+                      ("beta_gamma_launch", "gamma held at 2 v_launch/g")):
+        vals = [float(r[col]) for res in results_list for r in tdio.fit_rows(res)
+                if col in r and _finite(r[col])]
+        if vals:
+            m = float(np.mean(vals))
+            e = float(np.std(vals, ddof=1) / np.sqrt(len(vals))) if len(vals) > 1 else float("nan")
+            lines.append((f"beta with {what}, mean over {len(vals)} set(s)",
+                          f"{fmt_pm(m, e)} (sem)   vs paper: "
+                          f"{fmt_sigma(sigma_diff(m, e, paper_b, paper_e))}"))
     lines.append(("beta, paper (Windows-Yule et al. 2017, Sec. IV A)", fmt_pm(paper_b, paper_e)))
     return lines
 
