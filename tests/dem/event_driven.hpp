@@ -1,37 +1,46 @@
 // Event-driven (hard-sphere) simulation of a 1D column: the independent second method against which
 // test_event_driven.cpp checks the soft-sphere DEM in its hard-sphere limit. Test code only.
 //
-// N equal spheres (mass m, diameter d) on a line under gravity g, above a fixed base at z = 0 (the base
-// after the tap). Sphere 0 is the lowest; spheres never pass each other.
+// N equal spheres (mass m, diameter d) on a line under gravity g > 0, above a fixed base at z = 0
+// (the base after the tap). Sphere 0 is the lowest; spheres never pass each other.
 //
-// Flight (exact): z_i(t + tau) = z_i + v_i tau - g tau^2/2, v_i(t + tau) = v_i - g tau. All spheres feel
-// the same g, so the gaps s_i = z_{i+1} - z_i - d change linearly, s_i(tau) = s_i - (v_i - v_{i+1}) tau.
-// Next event: the earliest of
+// Flight (exact): z_i(t + tau) = z_i + v_i tau - g tau^2/2, v_i(t + tau) = v_i - g tau. All spheres
+// feel the same g, so the gaps s_i = z_{i+1} - z_i - d change linearly, s_i(tau) = s_i - (v_i -
+// v_{i+1}) tau. Next event: the earliest of
 //   pair (i, i+1): tau = max(s_i, 0)/(v_i - v_{i+1}), only if closing (v_i > v_{i+1});
 //   base:          h = z_0 - d/2 reaches 0, tau = max(0, (v_0 + sqrt(v_0^2 + 2 g h))/g).
 // Collisions (instantaneous, normal restitution):
-//   pair: u = v_{i+1} - v_i < 0, v_i' = v_i + (1 + e)/2 u, v_{i+1}' = v_{i+1} - (1 + e)/2 u (momentum
+//   pair: u = v_{i+1} - v_i < 0, v_i' = v_i + (1 + e)/2 u, v_{i+1}' = v_{i+1} - (1 + e)/2 u
+//   (momentum
 //         kept, relative velocity -> -e u, kinetic energy loses (1 - e^2) m u^2/4);
 //   base: v_0' = -e_w v_0 if v_0 < 0.
-// TC model (Luding & McNamara, Granular Matter 1, 113 (1998)): a collision in which a sphere takes part
-// that had another collision less than t_c before is elastic (e = 1, or e_w = 1 at the base). This is
-// the regime where soft contacts of duration t_c overlap in time, and it stops inelastic collapse
-// (infinitely many collisions in finite time): collision sequences faster than t_c conserve energy.
-// Zero-time events (spheres touching several neighbours, the lowest one touching the base): a
-// partner pair is only resolved while it approaches, the colliding pair (or sphere and base) is put at
-// exact contact, and then collides elastically under TC, so a cascade is a finite Newton's cradle. A
-// cascade longer than 100 N^2 + 100 events at one instant throws instead of hanging.
+// TC model (Luding & McNamara, Granular Matter 1, 113 (1998)): a collision in which a sphere takes
+// part that had another collision less than t_c before is elastic (e = 1, or e_w = 1 at the base).
+// This is the regime where soft contacts of duration t_c overlap in time, and it stops inelastic
+// collapse (infinitely many collisions in finite time): collision sequences faster than t_c
+// conserve energy. Limitation: a sphere at rest on the base (or on a resting sphere) rattles faster
+// than 1/t_c, so TC makes every collision it takes part in elastic and a dense column stops
+// dissipating; the soft contact instead lasts and damps. test_event_driven.cpp measures where this
+// sets in. Zero-time events (spheres touching several neighbours, the lowest one touching the
+// base): a pair (or sphere and base) is only resolved while it approaches, it is put at exact
+// contact, and the collisions that follow at the same instant are elastic under TC, so a cascade is
+// a finite Newton's cradle. More than 100 N^2 + 100 events in a row without time advancing (< 1e-12
+// s) throw.
 //
-// Energy relative to the touching rest column z_i = d/2 + i d: E = sum [1/2 m v_i^2 + m g (z_i - d/2
-// - i d)]. E is constant in flight and changes only at collisions, so tau_r, the first time at which
-// E <= threshold E0, is the time of a collision.
+// Energy relative to the touching rest column z_i = d/2 + i d: E = sum [1/2 m v_i^2 + m g (z_i -
+// d/2
+// - i d)]. E is constant in flight and changes only at collisions, so tau_r, the first time at
+// which E <= threshold E0, is the time of a collision (likewise the crossing of each optional
+// level).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tapdecay::dem::ed {
@@ -39,28 +48,39 @@ namespace tapdecay::dem::ed {
 struct Parameters {
   double diameter = 0.005, mass = 1.0, gravity = 9.81;
   double restitution = 0.9, wall_restitution = 0.9;
-  double tc = 1e-5;                  // TC model cutoff, s (0: never elastic)
-  double e0 = 1.0;                   // reference energy, J
-  double rest_threshold = 1e-5;      // tau_r: E <= rest_threshold * e0
-  double max_time = 1000.0;          // s, absolute
+  double tc = 1e-5;              // TC model cutoff, s (0: never elastic)
+  double e0 = 1.0;               // reference energy, J
+  double rest_threshold = 1e-5;  // tau_r: E <= rest_threshold * e0
+  std::vector<double> levels;    // also record when E first falls to each level * e0 (descending)
+  double max_time = 1000.0;      // s, absolute
   std::int64_t max_events = 2'000'000'000;
+};
+
+struct Crossing {
+  double time = std::numeric_limits<double>::quiet_NaN();  // absolute, s; NaN: not reached
+  std::int64_t collisions_pp = 0, collisions_pw = 0, elastic_by_tc = 0;  // up to then
 };
 
 struct Result {
   bool at_rest = false;
   double tau_r = std::numeric_limits<double>::quiet_NaN();  // absolute time, s
-  double final_time = 0.0;
+  double final_time = 0.0, final_energy = 0.0;
   std::int64_t collisions_pp = 0, collisions_pw = 0;
-  std::int64_t elastic_by_tc = 0;  // collisions made elastic by the TC model
+  std::int64_t elastic_by_tc = 0;    // collisions made elastic by the TC model
   std::vector<double> bounce_times;  // base collisions (kept for N = 1 only)
+  std::vector<Crossing> crossings;   // one per Parameters::levels
 };
 
 class Column {
  public:
   Column(const Parameters& p, std::vector<double> z, std::vector<double> v, double t0)
-      : p_(p), z_(std::move(z)), v_(std::move(v)), t_(t0),
+      : p_(p),
+        z_(std::move(z)),
+        v_(std::move(v)),
+        t_(t0),
         last_(z_.size(), -std::numeric_limits<double>::infinity()) {
-    if (z_.empty() || z_.size() != v_.size()) throw std::invalid_argument("ed::Column: bad state");
+    if (z_.empty() || z_.size() != v_.size() || !(p_.gravity > 0.0))
+      throw std::invalid_argument("ed::Column: needs N >= 1 positions and velocities and g > 0");
   }
 
   double time() const { return t_; }
@@ -77,6 +97,8 @@ class Column {
 
   Result run() {
     Result r;
+    r.crossings.resize(p_.levels.size());
+    std::size_t level = 0;
     const std::size_t n = z_.size();
     const double threshold = p_.rest_threshold * p_.e0;
     const std::int64_t max_cascade = 100 * static_cast<std::int64_t>(n * n) + 100;
@@ -90,13 +112,17 @@ class Column {
       if (cascade > max_cascade)
         throw std::runtime_error("ed::Column: " + std::to_string(cascade) +
                                  " events without time advancing at t = " + std::to_string(t_));
-      if (energy() <= threshold) {
+      const double e = energy();
+      for (; level < p_.levels.size() && e <= p_.levels[level] * p_.e0; ++level)
+        r.crossings[level] = {t_, r.collisions_pp, r.collisions_pw, r.elastic_by_tc};
+      if (e <= threshold) {
         r.at_rest = true;
         r.tau_r = t_;
         break;
       }
     }
     r.final_time = t_;
+    r.final_energy = energy();
     return r;
   }
 
