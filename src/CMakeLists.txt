@@ -2,6 +2,7 @@
 add_subdirectory(core)
 add_subdirectory(theory)
 add_subdirectory(dem)
+add_subdirectory(bsr)
 add_subdirectory(io)
 add_subdirectory(app)
 add_subdirectory(cli)
