@@ -4,22 +4,23 @@
 //
 // (a) One collision without gravity, on dem::Column1D directly: one particle falling at v onto the
 //     base, or two particles approaching at relative speed v. e_eff = -(outgoing normal relative
-//     velocity)/(incoming). The first overlapping step falls at a phase phi in (0, 1) of a step; the
-//     result depends on phi, so every value is taken over `--phases` phases (mean, median, min, max).
-//     The contact duration comes from the zero crossings of the overlap, interpolated linearly
-//     between steps, in units of t_c.
-// (b) tau_r of a tapped column (A/d = 2, f = 30 Hz, t_c = 1e-5 s) for N = 1 (one run: deterministic)
-//     and N = 5, 20 (ensembles of `--members` runs with tap.amplitude_relative_shift = k * 1e-9,
-//     because tau_r of a column of several particles is chaotic), through core::Case and
-//     dem::run_dem, so the engine's stability check applies.
-// (c) The wall time of every run.
+//     velocity)/(incoming). The first overlapping step falls at a phase phi in (0, 1) of a step;
+//     the result depends on phi, so every value is taken over `--phases` phases (mean, median, min,
+//     max). The contact duration comes from the zero crossings of the overlap, interpolated
+//     linearly between steps, in units of t_c.
+// (b) tau_r of a tapped column (A/d = 2, f = 30 Hz, t_c = 1e-5 s) for N = 1 (one run, it is
+//     deterministic) and N = 5, 20 (ensembles of `--members` runs with
+//     tap.amplitude_relative_shift = k * 1e-9, because tau_r of a column of several particles is
+//     chaotic), through core::Case and dem::run_dem, so the engine's stability check applies.
+// (c) The wall time (and thread CPU time) of every run.
 //
 // Sample runs:
-//   build/bench/tapdecay_dt_study --out build/bench/dt_study.json       (about 30 s on 2 cores)
+//   build/bench/tapdecay_dt_study --out build/bench/dt_study.json       (about 10 s on 2 cores)
 //   build/bench/tapdecay_dt_study --quick                               (a only)
 //   build/bench/tapdecay_dt_study collide --kind pair --eps 0.9 --dt-over-tc 0.02 --phase 0.5
 //     one collision, printed with 10 digits (what bench/lammps/compare.py compares with LAMMPS)
 // Then: /usr/bin/python3 bench/plot_dt_study.py build/bench/dt_study.json -o bench/results
+#include <unistd.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -53,11 +54,31 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-// CPU time of the calling thread (POSIX): on a shared machine it shows what a run cost even when the
-// wall time includes waiting for a core.
+// CPU time of the calling thread (POSIX): on a shared machine it shows what a run cost even when
+// the wall time includes waiting for a core.
 double thread_cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Busy CPU seconds of the whole machine (all processes, all cores) from /proc/stat, and this
+// process's CPU seconds: their difference over a phase tells how many cores other processes kept
+// busy, i.e. whether the wall times were measured on a shared machine. NAN where /proc is absent.
+double machine_busy_seconds() {
+  std::ifstream f("/proc/stat");
+  std::string cpu;
+  double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  if (!(f >> cpu) || cpu != "cpu") return NAN;
+  for (double& x : v)
+    if (!(f >> x)) return NAN;
+  const double busy = v[0] + v[1] + v[2] + v[5] + v[6] + v[7];  // all but idle and iowait
+  return busy / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
@@ -65,10 +86,10 @@ double thread_cpu_seconds() {
 // (a) single collisions
 
 struct Collision {
-  double restitution = 0.0;   // -(v_rel out)/(v_rel in)
-  double duration_tc = 0.0;   // interpolated zero crossings of the overlap, in units of t_c
+  double restitution = 0.0;  // -(v_rel out)/(v_rel in)
+  double duration_tc = 0.0;  // interpolated zero crossings of the overlap, in units of t_c
   double steps_in_contact = 0.0;
-  double max_overlap = 0.0;   // m
+  double max_overlap = 0.0;  // m
 };
 
 // wall = true: one particle at speed v onto the base at z = 0; false: two particles closing at v.
@@ -197,7 +218,7 @@ TauRun tau_run(int n, double eps, double dt_over_tc, double shift) {
 
 struct Options {
   std::string out;
-  int phases = 256;
+  int phases = 4096;
   int members = 5;
   int jobs = 0;
   bool quick = false;
@@ -226,12 +247,18 @@ int collide_main(int argc, char** argv) {
       if (i + 1 >= argc) usage(("missing value after " + a).c_str());
       return argv[++i];
     };
-    if (a == "--kind") kind = next();
-    else if (a == "--eps") eps = std::stod(next());
-    else if (a == "--dt-over-tc") x = std::stod(next());
-    else if (a == "--phase") phase = std::stod(next());
-    else if (a == "--v") v = std::stod(next());
-    else usage(("unknown option " + a).c_str());
+    if (a == "--kind")
+      kind = next();
+    else if (a == "--eps")
+      eps = std::stod(next());
+    else if (a == "--dt-over-tc")
+      x = std::stod(next());
+    else if (a == "--phase")
+      phase = std::stod(next());
+    else if (a == "--v")
+      v = std::stod(next());
+    else
+      usage(("unknown option " + a).c_str());
   }
   if (kind != "pair" && kind != "wall") usage("--kind must be pair or wall");
   const Collision c = collide(kind == "wall", eps, x, v, phase);
@@ -257,12 +284,18 @@ int main(int argc, char** argv) try {
       if (i + 1 >= argc) usage(("missing value after " + a).c_str());
       return argv[++i];
     };
-    if (a == "--out") o.out = next();
-    else if (a == "--phases") o.phases = std::stoi(next());
-    else if (a == "--members") o.members = std::stoi(next());
-    else if (a == "--jobs") o.jobs = std::stoi(next());
-    else if (a == "--quick") o.quick = true;
-    else usage(("unknown option " + a).c_str());
+    if (a == "--out")
+      o.out = next();
+    else if (a == "--phases")
+      o.phases = std::stoi(next());
+    else if (a == "--members")
+      o.members = std::stoi(next());
+    else if (a == "--jobs")
+      o.jobs = std::stoi(next());
+    else if (a == "--quick")
+      o.quick = true;
+    else
+      usage(("unknown option " + a).c_str());
   }
   if (o.phases < 1 || o.members < 1) usage("--phases and --members must be >= 1");
   std::ostringstream js;
@@ -295,8 +328,7 @@ int main(int argc, char** argv) try {
         js << (first ? "" : ",\n") << "    {\"kind\": \"" << (wall ? "wall" : "pair")
            << "\", \"eps\": " << eps << ", \"dt_over_tc\": " << x
            << ", \"restitution\": " << json(se) << ", \"duration_over_tc\": " << json(sd)
-           << ", \"steps_in_contact\": " << json(ss) << ", \"wall_s_per_collision\": " << w
-           << "}";
+           << ", \"steps_in_contact\": " << json(ss) << ", \"wall_s_per_collision\": " << w << "}";
         first = false;
       }
   js << "\n  ],\n";
@@ -318,10 +350,10 @@ int main(int argc, char** argv) try {
           for (int k = 0; k < members; ++k) tasks.push_back({n, eps, x, k, {}});
         }
     // Longest first (small dt, large N), so that the threads finish together.
-    std::stable_sort(tasks.begin(), tasks.end(), [](const Task& a, const Task& b) {
-      return a.n / a.x > b.n / b.x;
-    });
-    int jobs = o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    std::stable_sort(tasks.begin(), tasks.end(),
+                     [](const Task& a, const Task& b) { return a.n / a.x > b.n / b.x; });
+    int jobs =
+        o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     std::printf("\n(b) tau_r, A/d = 2, f = 30 Hz, t_c = 1e-5 s: %zu runs on %d threads\n",
                 tasks.size(), jobs);
     std::atomic<std::size_t> next{0};
@@ -336,10 +368,13 @@ int main(int argc, char** argv) try {
       }
     };
     const auto t0 = clock_type::now();
+    const double busy0 = machine_busy_seconds(), cpu0 = process_cpu_seconds();
     std::vector<std::thread> pool;
     for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
     for (auto& t : pool) t.join();
     const double total = seconds_since(t0);
+    const double others =
+        std::max(0.0, (machine_busy_seconds() - busy0) - (process_cpu_seconds() - cpu0)) / total;
     for (std::size_t i = 0; i < tasks.size(); ++i)
       if (!errors[i].empty()) throw std::runtime_error(errors[i]);
     std::printf("%5s %5s %9s %4s %14s %10s %11s %11s %11s %12s\n", "eps", "N", "dt/t_c", "M",
@@ -367,8 +402,8 @@ int main(int argc, char** argv) try {
           double var = 0;
           for (double t : tau) var += (t - mean) * (t - mean);
           const double sd = tau.size() > 1 ? std::sqrt(var / (m - 1)) : 0.0;
-          std::printf("%5.3g %5d %9.5g %4zu %14.8g %10.3g %11.4g %11.4g %11.4g %12.4g\n", eps,
-                      n, x, tau.size(), mean, sd, wall, cpu, static_cast<double>(steps) / m,
+          std::printf("%5.3g %5d %9.5g %4zu %14.8g %10.3g %11.4g %11.4g %11.4g %12.4g\n", eps, n, x,
+                      tau.size(), mean, sd, wall, cpu, static_cast<double>(steps) / m,
                       static_cast<double>(steps) / cpu);
           js << (first ? "" : ",\n") << "    {\"eps\": " << eps << ", \"n\": " << n
              << ", \"dt_over_tc\": " << x << ", \"members\": " << tau.size()
@@ -387,8 +422,10 @@ int main(int argc, char** argv) try {
           js << b;
           first = false;
         }
-    std::printf("(b) wall time %.1f s on %d threads\n", total, jobs);
-    js << "\n  ], \"tau_wall_s\": " << total << ", \"threads\": " << jobs << "\n}\n";
+    std::printf("(b) wall time %.1f s on %d threads; other processes kept %.2f cores busy\n", total,
+                jobs, others);
+    js << "\n  ], \"tau_wall_s\": " << total << ", \"threads\": " << jobs
+       << ", \"other_cores_busy\": " << others << "\n}\n";
   } else {
     js << "  ]\n}\n";
   }

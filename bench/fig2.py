@@ -44,7 +44,8 @@ def machine():
         out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
         for line in out.splitlines():
             k, _, v = line.partition(":")
-            if k.strip() in ("Model name", "CPU(s)", "Thread(s) per core", "CPU MHz", "L3 cache"):
+            if k.strip() in ("Model name", "CPU(s)", "Thread(s) per core", "Core(s) per socket",
+                             "Hypervisor vendor", "L2 cache", "L3 cache"):
                 info[k.strip()] = v.strip()
     except (OSError, subprocess.CalledProcessError):
         pass
@@ -61,14 +62,42 @@ def loadavg():
         return [float(x) for x in f.read().split()[:3]]
 
 
+def busy_seconds():
+    """CPU seconds the whole machine has been busy (all processes, all cores), from /proc/stat."""
+    with open("/proc/stat") as f:
+        v = [int(x) for x in f.readline().split()[1:]]
+    idle = v[3] + v[4]  # idle + iowait
+    return (sum(v[:8]) - idle) / os.sysconf("SC_CLK_TCK")
+
+
+OTHERS = []  # cores used by other processes during each timed command
+
+
+def wait_quiet(max_wait, threshold=0.3, window=5.0):
+    """Waits (up to max_wait s) until other processes use less than `threshold` cores over `window`
+    seconds; returns the last measured load in cores."""
+    deadline = time.time() + max_wait
+    while True:
+        b0 = busy_seconds()
+        time.sleep(window)
+        load = (busy_seconds() - b0) / window
+        if load < threshold or time.time() > deadline:
+            return load
+
+
 def timed(cmd, log=None):
-    """Runs cmd; returns (wall s, child CPU s (user + sys), returncode, stdout)."""
+    """Runs cmd; returns (wall s, child CPU s (user + sys), returncode, stdout). Also records how many
+    cores other processes on the machine kept busy meanwhile (OTHERS), since a shared machine
+    stretches wall times."""
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    b0 = busy_seconds()
     t0 = time.perf_counter()
     p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
+    b1 = busy_seconds()
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    OTHERS.append(max(0.0, (b1 - b0) - cpu) / wall if wall > 0 else 0.0)
     if log:
         with open(log, "w") as f:
             f.write("$ " + " ".join(cmd) + "\n" + p.stdout + p.stderr)
@@ -124,6 +153,11 @@ def main():
     ap.add_argument("--plain-n", default="1,2,5,10,20")
     ap.add_argument("--jobs", type=int, default=0, help="sweep threads (0: all cores)")
     ap.add_argument("--skip-sweeps", action="store_true", help="reuse OUT/sweeps (no rerun)")
+    ap.add_argument("--repeat", type=int, default=2,
+                    help="run every timed command this many times and keep the fastest (default 2)")
+    ap.add_argument("--wait-quiet", type=float, default=0.0,
+                    help="before each timed command wait up to this many seconds for the machine to be "
+                         "idle (other processes < 0.3 cores), for timings on a shared machine")
     a = ap.parse_args()
     exe = os.path.abspath(a.tapdecay)
     os.makedirs(a.out, exist_ok=True)
@@ -142,20 +176,32 @@ def main():
         if a.skip_sweeps:
             wall = cpu = float("nan")
         else:
-            print("$", " ".join(cmd), flush=True)
-            la = loadavg()
-            wall, cpu, rc, out = timed(cmd, os.path.join(a.out, f"{name}.log"))
-            if rc != 0:
-                sys.exit(f"{name} failed (rc {rc}):\n{out[-3000:]}")
+            best, reps = None, []
+            for rep in range(a.repeat):
+                if a.wait_quiet > 0:
+                    print(f"  machine load before: {wait_quiet(a.wait_quiet):.2f} cores", flush=True)
+                print("$", " ".join(cmd), flush=True)
+                la0 = loadavg()
+                w, c, rc, out = timed(cmd, os.path.join(a.out, f"{name}.log"))
+                if rc != 0:
+                    sys.exit(f"{name} failed (rc {rc}):\n{out[-3000:]}")
+                print(f"  wall {w:.1f} s, CPU {c:.1f} s, others {OTHERS[-1]:.2f} cores", flush=True)
+                reps.append({"wall_s": w, "cpu_s": c, "other_cores_busy": OTHERS[-1]})
+                if best is None or w < best[0]:
+                    best = (w, c, OTHERS[-1], la0)
+            wall, cpu, others, la = best
         case, cols = read_sweep(os.path.join(sweeps_dir, name))
         s = summarise(name, case, cols, wall, cpu, threads)
         s["command"] = " ".join(["tapdecay"] + cmd[1:])
         if not a.skip_sweeps:
             s["loadavg_before"] = la
             s["loadavg_after"] = loadavg()
+            s["other_cores_busy"] = others
+            s["repeats"] = reps
         s["_cols"] = cols
         res["sweeps"].append(s)
         print(f"  {name}: {s['runs']} runs, wall {wall:.1f} s, CPU {cpu:.1f} s, "
+              f"other processes kept {s.get('other_cores_busy', float('nan')):.2f} cores busy, "
               f"{s['steps_taken']:.4g} steps taken, {s['steps_plain']:.4g} plain", flush=True)
 
     # 2. the plain stepper for real, and the same columns with skipping
@@ -169,12 +215,22 @@ def main():
                    "--set", f"integrator.skip_free_flight={'true' if skip else 'false'}",
                    "--set", f"scene.n_particles={n}", "--set", f"output.directory={plain_dir}",
                    "--set", f"output.name={name}", "--set", "output.sample_interval=1e-2"]
-            wall, cpu, rc, out = timed(cmd, os.path.join(a.out, name + ".log"))
-            if rc != 0:
-                sys.exit(f"{name} failed (rc {rc}):\n{out[-3000:]}")
-            with open(os.path.join(plain_dir, name + ".summary.json")) as f:
-                sm = json.load(f)
+            best, reps = None, []
+            for rep in range(a.repeat):
+                if a.wait_quiet > 0:
+                    wait_quiet(a.wait_quiet)
+                w, c, rc, out = timed(cmd, os.path.join(a.out, name + ".log"))
+                if rc != 0:
+                    sys.exit(f"{name} failed (rc {rc}):\n{out[-3000:]}")
+                with open(os.path.join(plain_dir, name + ".summary.json")) as f:
+                    sm1 = json.load(f)
+                reps.append({"run_wall_s": sm1["wall_time_s"], "process_cpu_s": c,
+                             "other_cores_busy": OTHERS[-1]})
+                if best is None or sm1["wall_time_s"] < best[3]["wall_time_s"]:
+                    best = (w, c, OTHERS[-1], sm1)
+            wall, cpu, others, sm = best
             row[tag] = {"command": " ".join(["tapdecay"] + cmd[1:]), "process_wall_s": wall,
+                        "other_cores_busy": others, "repeats": reps,
                         "process_cpu_s": cpu, "run_wall_s": sm["wall_time_s"], "tau_r": sm["tau_r"],
                         "steps_taken": sm["steps_taken"], "steps_plain": sm["steps_plain"],
                         "collisions": sm["collisions_pp"] + sm["collisions_pw"]}
@@ -196,7 +252,9 @@ def main():
 
     # 3. the plain-stepping estimate for the whole sweeps
     ns = np.array([r["n_particles"] for r in res["plain"]], float)
-    sec_per_step = np.array([1.0 / r["plain"]["steps_per_s"] for r in res["plain"]])
+    # CPU seconds per plain step (the process CPU time of the plain run: robust against a shared
+    # core; it includes the process start and file writing, a few ms against seconds).
+    sec_per_step = np.array([1.0 / r["plain"]["steps_per_cpu_s"] for r in res["plain"]])
     order = np.argsort(ns)
     ns, sec_per_step = ns[order], sec_per_step[order]
     total = {k: 0.0 for k in ("wall_s", "cpu_s", "sum_run_wall_s", "plain_cpu_est_s")}
@@ -207,7 +265,7 @@ def main():
         est = float(np.sum(c["steps_plain"] * np.interp(c["n_particles"], ns, sec_per_step)))
         s["plain_cpu_est_s"] = est
         s["plain_wall_est_s"] = est / threads
-        s["speedup_est_cpu"] = est / s["sum_run_wall_s"]
+        s["speedup_est_cpu"] = est / s["cpu_s"]
         s["speedup_est_wall"] = s["plain_wall_est_s"] / s["wall_s"]
         for k in total:
             total[k] += s[k]
@@ -220,7 +278,7 @@ def main():
     t["taken_over_collision_steps"] = t["steps_taken"] / t["collisions_x_tc_over_dt"]
     t["contact_steps_over_collision_steps"] = t["contact_steps"] / t["collisions_x_tc_over_dt"]
     t["tap_window_share_of_taken"] = t["tap_window_steps"] / t["steps_taken"]
-    t["speedup_est_cpu"] = t["plain_cpu_est_s"] / t["sum_run_wall_s"]
+    t["speedup_est_cpu"] = t["plain_cpu_est_s"] / t["cpu_s"]
     t["speedup_est_wall"] = t["plain_wall_est_s"] / t["wall_s"]
     res["total"] = t
 
@@ -231,29 +289,35 @@ def main():
          f"load average before {res['loadavg_before']}, after {res['loadavg_after']}.", "",
          "| sweep | runs | threads | wall [s] | CPU [s] | steps taken | steps plain | plain/taken | "
          "contact steps | collisions x t_c/dt | taken/contact | taken/(coll x t_c/dt) | tap-window share | "
-         "est. plain wall [s] | est. speed-up (wall) |",
-         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "est. plain wall [s] | est. speed-up (wall) | other cores busy |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for s in res["sweeps"] + [dict(t, sweep="total", threads=threads)]:
         L.append(f"| {s['sweep']} | {s['runs']} | {s['threads']} | {s['wall_s']:.1f} | {s['cpu_s']:.1f} | "
                  f"{s['steps_taken']:.4g} | {s['steps_plain']:.4g} | {s['plain_over_taken']:.1f} | "
                  f"{s['contact_steps']:.4g} | {s['collisions_x_tc_over_dt']:.4g} | "
                  f"{s['taken_over_contact_steps']:.3f} | {s['taken_over_collision_steps']:.3f} | "
                  f"{s['tap_window_share_of_taken']:.3f} | {s['plain_wall_est_s']:.0f} | "
-                 f"{s['speedup_est_wall']:.0f} |")
-    L += ["", "Plain stepper measured (cases/quickstart.toml, eps = 0.98, A/d = 2, t_c = 1e-5 s, dt = t_c/50):", "",
-          "| N | plain steps | plain wall [s] | plain CPU [s] | plain steps/s | skip steps | skip wall [s] | "
-          "speed-up | tau_r plain [s] | tau_r skip [s] | rel. diff |",
-          "|---|---|---|---|---|---|---|---|---|---|---|"]
+                 f"{s['speedup_est_wall']:.0f} | {s.get('other_cores_busy', float('nan')):.2f} |")
+    L += ["", f"Times: the fastest of {a.repeat} repeats of each command; 'other cores busy' is the load of other "
+          "processes on the machine during that repeat (a shared machine stretches wall times).", ""]
+    L += ["Plain stepper measured (cases/quickstart.toml, eps = 0.98, A/d = 2, t_c = 1e-5 s, dt = t_c/50):", "",
+          "| N | plain steps | plain wall [s] | plain CPU [s] | plain steps/CPU-s | skip steps | skip wall [s] | "
+          "speed-up | tau_r plain [s] | tau_r skip [s] | rel. diff | other cores busy |",
+          "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["plain"]:
         p, s = r["plain"], r["skip"]
         L.append(f"| {r['n_particles']} | {p['steps_taken']:.4g} | {p['run_wall_s']:.2f} | "
-                 f"{p['process_cpu_s']:.2f} | {p['steps_per_s']:.3g} | {s['steps_taken']:.4g} | "
+                 f"{p['process_cpu_s']:.2f} | {p['steps_per_cpu_s']:.3g} | {s['steps_taken']:.4g} | "
                  f"{s['run_wall_s']:.3f} | {r['speedup_wall']:.1f} | {p['tau_r']:.6f} | {s['tau_r']:.6f} | "
-                 f"{r['tau_r_rel_diff']:+.1e} |")
+                 f"{r['tau_r_rel_diff']:+.1e} | {p['other_cores_busy']:.2f} |")
     L += ["", f"Estimated plain stepping of fig2a + fig2b: {t['plain_cpu_est_s']:.0f} CPU-s, "
           f"{t['plain_wall_est_s']:.0f} s wall on {threads} threads, against {t['wall_s']:.1f} s measured "
-          f"(speed-up {t['speedup_est_wall']:.0f}x wall; {t['speedup_est_cpu']:.0f}x against the summed "
-          "run wall times).", "", "Commands:", ""]
+          f"(speed-up {t['speedup_est_wall']:.0f}x in wall time; {t['speedup_est_cpu']:.0f}x in CPU time, "
+          f"against the sweeps' {t['cpu_s']:.1f} CPU-s).", ""]
+    L += [f"All repeats of {s['sweep']}: " + ", ".join(
+        f"{r['wall_s']:.1f} s wall / {r['cpu_s']:.1f} CPU-s (others {r['other_cores_busy']:.2f})"
+        for r in s.get("repeats", [])) for s in res["sweeps"]]
+    L += ["", "Commands:", ""]
     L += [f"    {s['command']}" for s in res["sweeps"]]
     L += [f"    {r[k]['command']}" for r in res["plain"] for k in ("plain", "skip")]
     md = "\n".join(L) + "\n"

@@ -8,13 +8,15 @@
 Writes OUT/dt_study.png (error against dt/t_c and against wall time, log-log) and OUT/dt_study.md
 (tables and the fitted orders). Errors:
   e_eff:  |<e_eff> - eps| (mean over the phases of the first overlap; the exact value of the
-          continuous law is eps), max over phases of |e_eff - eps|, and |<e_eff> - <e_eff>(finest)|;
+          continuous law is eps), |median - eps|, max over phases of |e_eff - eps|, and
+          |<e_eff> - <e_eff>(finest)|;
   t_c:    |<duration>/t_c - 1|;
   tau_r:  |<tau_r> - <tau_r>(finest)| / <tau_r>(finest), ensemble means; error bars: one standard
           error of that difference, sqrt(sem^2 + sem_finest^2) / <tau_r>(finest).
-Orders are least-squares slopes of log(error) against log(dt) over dt <= t_c/20 (dt = t_c/10 is not
-yet asymptotic: the mean e_eff error changes sign there), excluding the finest step for errors
-measured against it.
+Orders are least-squares slopes of log(error) against log(dt) over dt <= t_c/50 (--fit-max; at
+larger steps the errors are not yet asymptotic: the mean e_eff error of eps = 0.98 changes sign between
+t_c/20 and t_c/50), excluding the finest step for errors measured against it; the local order between
+t_c/200 and t_c/400, log2(err(t_c/200)/err(t_c/400)), is given beside it.
 """
 import argparse
 import json
@@ -42,7 +44,7 @@ def main():
     ap.add_argument("json")
     ap.add_argument("-o", "--out", default="bench/results")
     ap.add_argument("--copy-figure", default="", help="also copy the PNG here if it is < 200 kB")
-    ap.add_argument("--fit-max", type=float, default=1 / 20, help="largest dt/t_c used in the fits")
+    ap.add_argument("--fit-max", type=float, default=1 / 50, help="largest dt/t_c used in the fits")
     a = ap.parse_args()
     with open(a.json) as f:
         d = json.load(f)
@@ -60,35 +62,44 @@ def main():
 
     # (a) contacts
     md += ["## (a) Single collisions (no gravity)", "",
-           "| kind | eps | dt/t_c | <e_eff> | min e_eff | max e_eff | <e>-eps | <e>-<e>(finest) | <t>/t_c - 1 | wall/collision [s] |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "| kind | eps | dt/t_c | <e_eff> | median e_eff | min e_eff | max e_eff | <e>-eps | median-eps | <e>-<e>(finest) | <t>/t_c - 1 | wall/collision [s] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for eps in eps_list:
         for kind, marker in (("pair", "o"), ("wall", "x")):
             rows = sorted((c for c in d["collisions"] if c["eps"] == eps and c["kind"] == kind),
                           key=lambda c: -c["dt_over_tc"])
             x = np.array([c["dt_over_tc"] for c in rows])
             e = np.array([c["restitution"]["mean"] for c in rows])
+            emed = np.array([c["restitution"]["median"] for c in rows])
             emin = np.array([c["restitution"]["min"] for c in rows])
             emax = np.array([c["restitution"]["max"] for c in rows])
             dur = np.array([c["duration_over_tc"]["mean"] for c in rows])
             wall = np.array([c["wall_s_per_collision"] for c in rows])
             err_nom = np.abs(e - eps)
+            err_med = np.abs(emed - eps)
             err_max = np.maximum(np.abs(emin - eps), np.abs(emax - eps))
             err_fin = np.abs(e - e[-1])
             err_dur = np.abs(dur - 1)
             for i, c in enumerate(rows):
-                md.append(f"| {kind} | {eps} | 1/{round(1 / x[i])} | {e[i]:.10f} | {emin[i]:.10f} | "
-                          f"{emax[i]:.10f} | {e[i] - eps:+.3e} | {e[i] - e[-1]:+.3e} | {dur[i] - 1:+.3e} | "
+                md.append(f"| {kind} | {eps} | 1/{round(1 / x[i])} | {e[i]:.10f} | {emed[i]:.10f} | "
+                          f"{emin[i]:.10f} | {emax[i]:.10f} | {e[i] - eps:+.3e} | {emed[i] - eps:+.3e} | "
+                          f"{e[i] - e[-1]:+.3e} | {dur[i] - 1:+.3e} | "
                           f"{wall[i]:.2e} |")
             fit = x <= a.fit_max * (1 + 1e-9)
             fitf = fit & (x > x[-1])
+            def local(err):
+                return float(np.log2(err[-2] / err[-1])) if err[-1] > 0 and err[-2] > 0 else float("nan")
+
             orders[(kind, eps)] = dict(
+                local_e=local(err_nom), local_max=local(err_max), local_dur=local(err_dur),
                 e_vs_eps=slope(x[fit], err_nom[fit]), e_max_vs_eps=slope(x[fit], err_max[fit]),
+                e_med_vs_eps=slope(x[fit], err_med[fit]),
                 e_vs_finest=slope(x[fitf], err_fin[fitf]), duration=slope(x[fit], err_dur[fit]))
             if kind == "wall":
                 continue  # identical to the pair values to 1e-10 (same relative dynamics); in the table
             col = colors[eps]
             ax[0, 0].loglog(x, err_nom, marker + "-", color=col, label=f"|<e_eff> - eps|, eps={eps}")
+            ax[0, 0].loglog(x, err_med, "d-.", color=col, alpha=0.8, label=f"|median e_eff - eps|, eps={eps}")
             ax[0, 0].loglog(x, err_max, marker + ":", color=col, alpha=0.6,
                             label=f"max over phases |e_eff - eps|, eps={eps}")
             ax[0, 0].loglog(x, err_dur, "s--", color=col, mfc="none", label=f"|<t_contact>/t_c - 1|, eps={eps}")
@@ -96,13 +107,15 @@ def main():
             ax[1, 0].loglog(wall, err_max, marker + ":", color=col, alpha=0.6,
                             label=f"max |e_eff - eps|, eps={eps}")
     md.append("")
-    md.append("Observed orders (slope of log error vs log dt, dt <= t_c/20):")
+    md.append(f"Observed orders (slope of log error vs log dt over dt <= t_c/{round(1 / a.fit_max)}; "
+              "in brackets the local order between t_c/200 and t_c/400):")
     md.append("")
-    md.append("| kind | eps | <e_eff> vs eps | max-over-phase e_eff vs eps | <e_eff> vs finest | duration vs t_c |")
-    md.append("|---|---|---|---|---|---|")
+    md.append("| kind | eps | <e_eff> vs eps | median e_eff vs eps | max-over-phase e_eff vs eps | <e_eff> vs finest | duration vs t_c |")
+    md.append("|---|---|---|---|---|---|---|")
     for (kind, eps), o in orders.items():
-        md.append(f"| {kind} | {eps} | {o['e_vs_eps']:.2f} | {o['e_max_vs_eps']:.2f} | "
-                  f"{o['e_vs_finest']:.2f} | {o['duration']:.2f} |")
+        md.append(f"| {kind} | {eps} | {o['e_vs_eps']:.2f} ({o['local_e']:.2f}) | {o['e_med_vs_eps']:.2f} | "
+                  f"{o['e_max_vs_eps']:.2f} ({o['local_max']:.2f}) | {o['e_vs_finest']:.2f} | "
+                  f"{o['duration']:.2f} ({o['local_dur']:.2f}) |")
     md.append("")
 
     # (b) rest times
@@ -132,7 +145,8 @@ def main():
                           f"{rows[i]['tau_r_std']:.3g} | {(mean[i] - ref) / ref:+.2e} | "
                           f"{bar[i]:.1e} | {wall[i]:.3g} | {cpu[i]:.3g} | {steps[i]:.3g} |")
             fit = (x <= a.fit_max * (1 + 1e-9)) & (x > x[-1])
-            tau_orders[(eps, n)] = slope(x[fit], rel[fit])
+            allf = x > x[-1]
+            tau_orders[(eps, n)] = (slope(x[fit], rel[fit]), slope(x[allf], rel[allf]))
             col = colors[eps]
             k = slice(0, -1)  # the finest step has zero error by definition
             lab = f"N={n}, eps={eps}"
@@ -145,13 +159,14 @@ def main():
                 ax[1, 1].errorbar(wall[k], rel[k], yerr=bar[k], fmt=styles[n], color=col, mfc="none",
                                   capsize=3, label=lab)
     md.append("")
-    md.append("Observed order of the tau_r error against the finest step (slope over t_c/200 <= dt <= t_c/20; "
-              "for N > 1 the differences are mostly inside the ensemble error, so the slope means little):")
+    md.append(f"Observed order of the tau_r error against the finest step (slope over t_c/200 <= dt <= "
+              f"t_c/{round(1 / a.fit_max)}, and over t_c/200 <= dt <= t_c/10 in brackets; for N > 1 the "
+              "differences are mostly inside the ensemble error, so the slope means little):")
     md.append("")
     md.append("| eps | N | order |")
     md.append("|---|---|---|")
     for (eps, n), o in tau_orders.items():
-        md.append(f"| {eps} | {n} | {o:.2f} |")
+        md.append(f"| {eps} | {n} | {o[0]:.2f} ({o[1]:.2f}) |")
     md.append("")
 
     # reference slopes
@@ -173,7 +188,7 @@ def main():
                  f"(t_c = {d['contact_time']} s)", fontsize=11)
     fig.tight_layout()
     png = os.path.join(a.out, "dt_study.png")
-    fig.savefig(png, dpi=80)
+    fig.savefig(png, dpi=72)
     size = os.path.getsize(png)
     md.append(f"Figure: `{png}` ({size / 1024:.0f} kB).")
     if a.copy_figure:

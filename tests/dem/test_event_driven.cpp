@@ -285,7 +285,9 @@ const std::vector<ColumnCase> kColumns = {{2, 0.9, 2},  {2, 0.98, 1}, {5, 0.9, 1
 TEST(DemVsEventDriven, ColumnDecayAgreesWhileCollisionsAreBinary) {
   // For each level f, the first time E <= f E0. The hard-sphere limit is defined, independently of
   // the TC regularisation, while collisions are binary: a level is compared if in every member
-  // fewer than 1 % of the ED's collisions up to it were made elastic by TC. Tolerance: 3 combined
+  // fewer than 0.25 % of the ED's collisions up to it were made elastic by TC. (Measured: at 0.2 %
+  // the two agree to 0.1 %; at 0.3-0.9 % the ED is already 0.3-0.4 % slower, the onset of the
+  // multi-body contacts that the two models treat differently.) Tolerance: 3 combined
   // standard errors plus a systematic allowance, the sum of
   //  - restitution: the DEM's typical e_eff differs from eps by de (3.1e-4 at eps = 0.9, 1.5e-5 at
   //  0.98);
@@ -308,7 +310,7 @@ TEST(DemVsEventDriven, ColumnDecayAgreesWhileCollisionsAreBinary) {
         const double coll = static_cast<double>(c.collisions_pp + c.collisions_pw);
         const double f = coll > 0 ? static_cast<double>(c.elastic_by_tc) / coll : 0.0;
         reached = reached && std::isfinite(c.time);
-        binary = binary && f < 0.01;
+        binary = binary && f < 0.0025;
         tc_fraction = std::max(tc_fraction, f);
         contacts += static_cast<double>(2 * c.collisions_pp + c.collisions_pw) / kMembers;
         dem.push_back(m.dem_crossing[j]);

@@ -14,6 +14,7 @@ class Waveform {
   virtual double velocity(double t) const = 0;  // dz_b/dt, m/s
   virtual double end_time() const = 0;          // the base rests at position(end_time()) after it
   virtual double peak_velocity() const = 0;     // v_peak, defines E0 = 1/2 M v_peak^2
+  virtual double max_position() const = 0;      // highest z_b during the tap (free-flight bound)
   // Velocity every particle starts with at t = 0 (0 unless the waveform is a prescribed launch).
   virtual double initial_bed_velocity() const { return 0.0; }
 };
@@ -27,6 +28,7 @@ class HalfSine final : public Waveform {
   double velocity(double t) const override;
   double end_time() const override;
   double peak_velocity() const override;
+  double max_position() const override { return amplitude_; }
 
  private:
   double omega_, amplitude_;
@@ -40,6 +42,7 @@ class RaisedCosine final : public Waveform {
   double velocity(double t) const override;
   double end_time() const override;
   double peak_velocity() const override;
+  double max_position() const override { return amplitude_; }
 
  private:
   double omega_, amplitude_;
@@ -54,6 +57,7 @@ class LaunchVelocity final : public Waveform {
   double velocity(double) const override { return 0.0; }
   double end_time() const override { return 0.0; }
   double peak_velocity() const override { return v_peak_; }
+  double max_position() const override { return 0.0; }
   double initial_bed_velocity() const override { return v_peak_; }
 
  private:
