@@ -1,69 +1,12 @@
-// The tap: the motion of the base (DESIGN.md section 2). The waveform is pluggable: add a class
-// here and one line in make_waveform().
+// The tap waveforms live in core (shared with the continuum engine); the DEM uses them by these names.
 #pragma once
 
-#include <memory>
-#include <string_view>
+#include "tapdecay/core/tap.hpp"
 
 namespace tapdecay::dem {
-
-class Waveform {
- public:
-  virtual ~Waveform() = default;
-  virtual double position(double t) const = 0;  // z_b(t), m
-  virtual double velocity(double t) const = 0;  // dz_b/dt, m/s
-  virtual double end_time() const = 0;          // the base rests at position(end_time()) after it
-  virtual double peak_velocity() const = 0;     // v_peak, defines E0 = 1/2 M v_peak^2
-  virtual double max_position() const = 0;      // highest z_b during the tap (free-flight bound)
-  // Velocity every particle starts with at t = 0 (0 unless the waveform is a prescribed launch).
-  virtual double initial_bed_velocity() const { return 0.0; }
-};
-
-// z_b = A sin(2 pi f t) for 0 <= t <= 1/(2f), then 0: the base starts already moving at
-// v_peak = 2 pi f A, so a bed at rest is struck, not lifted (the paper's tap).
-class HalfSine final : public Waveform {
- public:
-  HalfSine(double frequency, double amplitude);
-  double position(double t) const override;
-  double velocity(double t) const override;
-  double end_time() const override;
-  double peak_velocity() const override;
-  double max_position() const override { return amplitude_; }
-
- private:
-  double omega_, amplitude_;
-};
-
-// z_b = A (1 - cos(2 pi f t))/2 for 0 <= t <= 1/f: starts and ends at rest; v_peak = pi f A.
-class RaisedCosine final : public Waveform {
- public:
-  RaisedCosine(double frequency, double amplitude);
-  double position(double t) const override;
-  double velocity(double t) const override;
-  double end_time() const override;
-  double peak_velocity() const override;
-  double max_position() const override { return amplitude_; }
-
- private:
-  double omega_, amplitude_;
-};
-
-// The base stays still; every particle starts with v_peak = 2 pi f A: the theory's assumption (Sec.
-// III).
-class LaunchVelocity final : public Waveform {
- public:
-  LaunchVelocity(double frequency, double amplitude);
-  double position(double) const override { return 0.0; }
-  double velocity(double) const override { return 0.0; }
-  double end_time() const override { return 0.0; }
-  double peak_velocity() const override { return v_peak_; }
-  double max_position() const override { return 0.0; }
-  double initial_bed_velocity() const override { return v_peak_; }
-
- private:
-  double v_peak_;
-};
-
-std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency, double amplitude);
-
+using core::HalfSine;
+using core::LaunchVelocity;
+using core::make_waveform;
+using core::RaisedCosine;
+using core::Waveform;
 }  // namespace tapdecay::dem

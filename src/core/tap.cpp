@@ -1,11 +1,11 @@
-#include "tapdecay/dem/tap.hpp"
+#include "tapdecay/core/tap.hpp"
 
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
-namespace tapdecay::dem {
+namespace tapdecay::core {
 
 HalfSine::HalfSine(double frequency, double amplitude)
     : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude) {}
@@ -47,4 +47,4 @@ std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency,
   throw std::invalid_argument("tap.waveform: unknown waveform '" + std::string(name) + "'");
 }
 
-}  // namespace tapdecay::dem
+}  // namespace tapdecay::core
