@@ -1,0 +1,68 @@
+// Lagrangian mass-coordinate discretisation of the 1D BSR equations (Eq. 16), docs/bsr.md.
+//
+//   dz_i/dt = u_i
+//   du_i/dt = -g + sum_j m_j Theta(z_i - z_j, u_i - u_j, rho_bar_i, rho_bar_j)
+//                + Theta_w(z_i - z_b(t), u_i - v_b(t))
+//   rho_bar_i = sum_j m_j W(z_i - z_j)           (density kernels only)
+//
+// n nodes carry the mass M = N m of the column in equal parts m_i = M/n: continuity holds by
+// construction and vacuum is the absence of nodes. The integral of Eq. 16 over rho(eta) d eta is
+// the sum over the nodes' masses. The state is interleaved, y = (z_0, u_0, z_1, u_1, ...), so that
+// the Jacobian is banded with half-width 2k+1 (pair kernels) or 4k+1 (density kernels: rho_bar_j
+// itself depends on j's neighbours), k the largest index distance of two nodes within the kernel's
+// support. Nodes stay ordered in z; a step that would make two cross is refused as a recoverable
+// error.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "tapdecay/bsr/kernel.hpp"
+#include "tapdecay/bsr/kernels/wall.hpp"
+
+namespace tapdecay::bsr {
+
+struct BaseMotion {
+  double position = 0.0, velocity = 0.0;
+};
+
+// Energies of a state, J: kinetic, gravitational (m g z), kernel potential and base potential.
+struct NodeEnergies {
+  double kinetic = 0, gravitational = 0, interaction = 0, wall = 0;
+  double total() const { return kinetic + gravitational + interaction + wall; }
+};
+
+template <class K>
+class LagrangianColumn {
+ public:
+  LagrangianColumn(K kernel, WallKernel wall, std::size_t nodes, double total_mass, double gravity);
+
+  std::size_t nodes() const { return n_; }
+  std::size_t size() const { return 2 * n_; }
+  double node_mass() const { return m_; }
+  const K& kernel() const { return kernel_; }
+
+  // Right-hand side for CVODE: 0, or 1 (recoverable) if two nodes have crossed.
+  int rhs(BaseMotion base, std::span<const double> y, std::span<double> ydot) const;
+  NodeEnergies energies(BaseMotion base, std::span<const double> y) const;
+  // sum_ij m_i u_i F_ij: the power of the kernel forces (Eq. 17), and of the base on the nodes, W.
+  double kernel_power(std::span<const double> y) const;
+  double wall_power(BaseMotion base, std::span<const double> y) const;
+  // Half-width of the Jacobian's band for the current state (see the header comment).
+  long band(std::span<const double> y) const;
+  std::string last_failure() const { return failure_; }
+
+ private:
+  void smoothed_density(std::span<const double> y, std::vector<double>& rho) const;
+
+  K kernel_;
+  WallKernel wall_;
+  std::size_t n_;
+  double m_, g_, radius_;
+  mutable std::vector<double> rho_;
+  mutable std::string failure_;
+};
+
+}  // namespace tapdecay::bsr

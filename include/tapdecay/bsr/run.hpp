@@ -1,0 +1,55 @@
+// The tap protocol for the continuum column, identical to the DEM's (DESIGN.md section 2): a
+// relaxed column of N particle lengths on the base, the tap, E(t) relative to the relaxed state
+// including the kernel's and the base's potential energy, E0 = 1/2 M v_peak^2, tau_r, E_max. (The
+// energy budget of Eq. 17 along a run is not monitored yet: a trapezoid over CVODE's internal steps
+// is wrong where a long flight step ends inside a contact; it needs CVODE's quadrature,
+// CVodeQuadInit.)
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "tapdecay/bsr/cvode.hpp"
+#include "tapdecay/bsr/kernel.hpp"
+#include "tapdecay/core/tap.hpp"
+
+namespace tapdecay::bsr {
+
+struct BsrSettings {
+  std::string kernel = "density_aware";
+  KernelOverrides kernel_overrides;
+  KernelOverrides wall_overrides;
+  int n_particles = 10;
+  int nodes_per_particle = 1;
+  double gravity = 9.81;
+  CvodeOptions cvode;                // band widths are set from the kernel's support
+  double relax_time = 0.05;          // s, relaxation under gravity with extra damping
+  double relax_damping = 0.0;        // 1/s; 0: chosen from the column's slowest wave
+  double relax_kinetic_tol = 1e-14;  // fraction of M g d
+  double rest_threshold = 1e-5;
+  double max_time = 100.0;
+  double sample_interval = 1e-3;  // s; 0: none
+};
+
+struct BsrSample {
+  double time, energy, kinetic, gravitational, interaction, wall, z_cm, v_cm;
+};
+
+struct BsrResult {
+  bool at_rest = false;
+  double tau_r = std::numeric_limits<double>::quiet_NaN();
+  double e0 = 0, e_max = 0, v_peak = 0;
+  double launch_velocity = std::numeric_limits<double>::quiet_NaN();
+  double relaxed_height = 0;  // top node - bottom node + d/nodes_per_particle, m
+  double rest_energy = 0;     // J
+  double final_time = 0;
+  CvodeStats relax_stats, tap_stats;
+  std::vector<BsrSample> series;
+  std::vector<double> rest_z, final_z, final_u;
+};
+
+BsrResult run_bsr(const BsrSettings& s, const Material& material, const core::Waveform& tap);
+
+}  // namespace tapdecay::bsr

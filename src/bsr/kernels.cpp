@@ -1,0 +1,135 @@
+// The kernel registry, generated from the AnyKernel list (kernels.hpp), and the parameter helpers
+// shared by every kernel: validation and overrides by name.
+#include "tapdecay/bsr/kernels.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <utility>
+
+#include "tapdecay/core/error.hpp"
+
+namespace tapdecay::bsr {
+
+void require_valid(std::string_view kernel, const std::vector<std::string>& problems) {
+  if (problems.empty()) return;
+  std::vector<std::string> out;
+  for (const auto& p : problems) out.push_back(std::string(kernel) + " kernel: " + p);
+  throw InputError(std::move(out));
+}
+
+void check_positive(std::vector<std::string>& problems, std::string_view field, double value,
+                    bool allow_zero) {
+  const bool ok = std::isfinite(value) && (allow_zero ? value >= 0.0 : value > 0.0);
+  if (!ok) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%.*s = %.17g must be finite and %s",
+                  static_cast<int>(field.size()), field.data(), value, allow_zero ? ">= 0" : "> 0");
+    problems.emplace_back(buf);
+  }
+}
+
+namespace {
+
+std::string join(const std::vector<std::string_view>& names) {
+  std::string s;
+  for (auto n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+}  // namespace
+
+void apply_overrides_impl(std::string_view kernel, const KernelOverrides& overrides,
+                          const std::vector<std::string_view>& names,
+                          const std::function<void(std::size_t, double)>& set) {
+  std::vector<std::string> problems;
+  for (const auto& [key, value] : overrides) {
+    std::size_t i = 0;
+    while (i < names.size() && names[i] != key) ++i;
+    if (i == names.size()) {
+      problems.push_back(std::string(kernel) + " kernel has no parameter '" + key +
+                         "'; its parameters: " + join(names));
+    } else {
+      set(i, value);
+    }
+  }
+  if (!problems.empty()) throw InputError(std::move(problems));
+}
+
+namespace {
+
+template <class K>
+std::vector<ParameterInfo> parameter_info(const Material& m) {
+  const auto p = K::Parameters::from_material(m);
+  std::vector<ParameterInfo> out;
+  for (const auto& f : K::Parameters::fields()) out.push_back({f.name, f.unit, f.doc, p.*f.member});
+  return out;
+}
+
+template <class K>
+AnyKernel make_one(const Material& m, const KernelOverrides& o) {
+  auto p = K::Parameters::from_material(m);
+  apply_overrides(K::name, p, K::Parameters::fields(), o);
+  return K(p);
+}
+
+struct Entry {
+  std::string_view name;
+  std::string_view summary;
+  AnyKernel (*make)(const Material&, const KernelOverrides&);
+  std::vector<ParameterInfo> (*parameters)(const Material&);
+};
+
+template <std::size_t... I>
+constexpr auto make_table(std::index_sequence<I...>) {
+  return std::array<Entry, sizeof...(I)>{
+      Entry{std::variant_alternative_t<I, AnyKernel>::name,
+            std::variant_alternative_t<I, AnyKernel>::summary,
+            &make_one<std::variant_alternative_t<I, AnyKernel>>,
+            &parameter_info<std::variant_alternative_t<I, AnyKernel>>}...};
+}
+
+// One row per AnyKernel alternative.
+constexpr auto kTable = make_table(std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
+
+const Entry& find(std::string_view name) {
+  for (const auto& e : kTable) {
+    if (e.name == name) return e;
+  }
+  throw InputError(
+      {"unknown BSR kernel '" + std::string(name) + "'; allowed: " + join(kernel_names())});
+}
+
+}  // namespace
+
+std::vector<std::string_view> kernel_names() {
+  std::vector<std::string_view> names;
+  for (const auto& e : kTable) names.push_back(e.name);
+  return names;
+}
+
+AnyKernel make_kernel(std::string_view name, const Material& material,
+                      const KernelOverrides& overrides) {
+  return find(name).make(material, overrides);
+}
+
+std::vector<ParameterInfo> kernel_parameters(std::string_view name, const Material& material) {
+  return find(name).parameters(material);
+}
+
+std::string_view kernel_summary(std::string_view name) {
+  return find(name).summary;
+}
+
+WallKernel make_wall_kernel(const Material& material, const KernelOverrides& overrides) {
+  auto p = WallKernel::Parameters::from_material(material);
+  apply_overrides(WallKernel::name, p, WallKernel::Parameters::fields(), overrides);
+  return WallKernel(p);
+}
+
+std::vector<ParameterInfo> wall_parameters(const Material& material) {
+  return parameter_info<WallKernel>(material);
+}
+
+}  // namespace tapdecay::bsr

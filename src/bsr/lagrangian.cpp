@@ -1,0 +1,134 @@
+#include "tapdecay/bsr/lagrangian.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "tapdecay/bsr/kernels.hpp"
+
+namespace tapdecay::bsr {
+
+template <class K>
+LagrangianColumn<K>::LagrangianColumn(K kernel, WallKernel wall, std::size_t nodes,
+                                      double total_mass, double gravity)
+    : kernel_(std::move(kernel)),
+      wall_(std::move(wall)),
+      n_(nodes),
+      m_(total_mass / static_cast<double>(nodes)),
+      g_(gravity),
+      radius_(kernel_.capabilities().radius),
+      rho_(nodes) {}
+
+template <class K>
+void LagrangianColumn<K>::smoothed_density(std::span<const double> y,
+                                           std::vector<double>& rho) const {
+  // rho_bar_i = sum_j m_j W(z_i - z_j), the node itself included (W(0) m_i).
+  if constexpr (K::kind == KernelKind::density) {
+    for (std::size_t i = 0; i < n_; ++i) rho[i] = m_ * kernel_.weight(0.0);
+    for (std::size_t i = 0; i < n_; ++i) {
+      for (std::size_t j = i + 1; j < n_; ++j) {
+        const double s = y[2 * j] - y[2 * i];
+        if (s >= radius_) break;
+        const double w = m_ * kernel_.weight(s);
+        rho[i] += w;
+        rho[j] += w;
+      }
+    }
+  } else {
+    (void)y;
+    (void)rho;
+  }
+}
+
+template <class K>
+int LagrangianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
+                             std::span<double> ydot) const {
+  for (std::size_t i = 0; i + 1 < n_; ++i)
+    if (!(y[2 * i + 2] >= y[2 * i])) {
+      std::ostringstream why;
+      why << "nodes " << i << " and " << i + 1 << " crossed (z = " << y[2 * i] << ", "
+          << y[2 * i + 2] << " m)";
+      failure_ = why.str();
+      return 1;
+    }
+  constexpr bool density = K::kind == KernelKind::density;
+  if constexpr (density) smoothed_density(y, rho_);
+  for (std::size_t i = 0; i < n_; ++i) {
+    ydot[2 * i] = y[2 * i + 1];
+    ydot[2 * i + 1] = -g_ + wall_.theta(y[2 * i] - base.position, y[2 * i + 1] - base.velocity);
+  }
+  // Pairs within the support, each once: Theta_ij = -Theta_ji (Newton's third law, equal masses).
+  for (std::size_t i = 0; i < n_; ++i) {
+    for (std::size_t j = i + 1; j < n_; ++j) {
+      const double s = y[2 * i] - y[2 * j];  // z_i - z_j < 0
+      if (-s >= radius_) break;
+      const double w = y[2 * i + 1] - y[2 * j + 1];
+      double th;
+      if constexpr (density)
+        th = kernel_.theta(s, w, rho_[i], rho_[j]);
+      else
+        th = kernel_.theta(s, w, 0.0, 0.0);
+      ydot[2 * i + 1] += m_ * th;
+      ydot[2 * j + 1] -= m_ * th;
+    }
+  }
+  return 0;
+}
+
+template <class K>
+NodeEnergies LagrangianColumn<K>::energies(BaseMotion base, std::span<const double> y) const {
+  NodeEnergies e;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const double z = y[2 * i], u = y[2 * i + 1];
+    e.kinetic += 0.5 * m_ * u * u;
+    e.gravitational += m_ * g_ * z;
+    e.wall += m_ * wall_.potential(z - base.position);
+  }
+  if constexpr (K::kind == KernelKind::density) {
+    smoothed_density(y, rho_);
+    for (std::size_t i = 0; i < n_; ++i) e.interaction += m_ * kernel_.internal_energy(rho_[i]);
+  } else {
+    for (std::size_t i = 0; i < n_; ++i)
+      for (std::size_t j = i + 1; j < n_; ++j) {
+        const double s = y[2 * j] - y[2 * i];
+        if (s >= radius_) break;
+        e.interaction += m_ * m_ * kernel_.pair_potential(s);
+      }
+  }
+  return e;
+}
+
+template <class K>
+double LagrangianColumn<K>::kernel_power(std::span<const double> y) const {
+  std::vector<double> ydot(2 * n_);
+  rhs({-1e300, 0.0}, y, ydot);  // base far below: kernel forces and gravity only
+  double p = 0.0;
+  for (std::size_t i = 0; i < n_; ++i) p += m_ * y[2 * i + 1] * (ydot[2 * i + 1] + g_);
+  return p;
+}
+
+template <class K>
+double LagrangianColumn<K>::wall_power(BaseMotion base, std::span<const double> y) const {
+  double p = 0.0;
+  for (std::size_t i = 0; i < n_; ++i)
+    p += m_ * y[2 * i + 1] * wall_.theta(y[2 * i] - base.position, y[2 * i + 1] - base.velocity);
+  return p;
+}
+
+template <class K>
+long LagrangianColumn<K>::band(std::span<const double> y) const {
+  std::size_t k = 1;
+  for (std::size_t i = 0; i < n_; ++i) {
+    std::size_t j = i + 1;
+    while (j < n_ && y[2 * j] - y[2 * i] < radius_) ++j;
+    k = std::max(k, j - 1 - i);
+  }
+  const std::size_t reach = K::kind == KernelKind::density ? 2 * k : k;
+  return static_cast<long>(std::min(2 * reach + 1, 2 * n_ - 1));
+}
+
+template class LagrangianColumn<PureBsr>;
+template class LagrangianColumn<DensityAware>;
+template class LagrangianColumn<Smooth>;
+
+}  // namespace tapdecay::bsr

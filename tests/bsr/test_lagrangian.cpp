@@ -1,0 +1,121 @@
+// The Lagrangian BSR discretisation integrated by CVODE, against independent references: exact free
+// fall of a dilute slab, Galilean invariance, and the DEM (pure_bsr with one node per particle is
+// the DEM's equation of motion, integrated here by BDF instead of velocity-Verlet).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "tapdecay/bsr/cvode.hpp"
+#include "tapdecay/bsr/kernels.hpp"
+#include "tapdecay/bsr/lagrangian.hpp"
+#include "tapdecay/bsr/run.hpp"
+#include "tapdecay/core/case.hpp"
+#include "tapdecay/core/physics.hpp"
+#include "tapdecay/dem/run.hpp"
+
+namespace tapdecay::bsr {
+namespace {
+
+Material steel(double eps) {
+  return {sphere_mass(0.005, 7850.0), 0.005, eps, eps, 1e-5};
+}
+
+template <class K>
+std::vector<double> integrate(const LagrangianColumn<K>& col, BaseMotion base,
+                              std::vector<double> y, double t_end, double rtol) {
+  CvodeOptions opt;
+  opt.rtol = rtol;
+  opt.atol = 1e-14;
+  opt.upper_band = opt.lower_band = col.band(y);
+  Cvode cv(
+      col.size(),
+      [&](double, std::span<const double> yy, std::span<double> yd) {
+        return col.rhs(base, yy, yd);
+      },
+      opt);
+  cv.initialize(0.0, y);
+  cv.advance(t_end, y);
+  return y;
+}
+
+TEST(BsrLagrangian, DiluteSlabFallsBallistically) {
+  // Nodes farther apart than the kernel's support and far above the base: no force but gravity.
+  const Material m = steel(0.9);
+  for (const char* name : {"pure_bsr", "density_aware", "smooth"}) {
+    const AnyKernel k = make_kernel(name, m);
+    std::visit(
+        [&](const auto& kernel) {
+          const double r = kernel.capabilities().radius;
+          LagrangianColumn col(kernel, make_wall_kernel(m), 4, 4 * m.mass, 9.81);
+          std::vector<double> y(8);
+          for (int i = 0; i < 4; ++i) {
+            y[2 * i] = 1.0 + 2.0 * r * i;
+            y[2 * i + 1] = 0.3 * i - 0.2;
+          }
+          const double t = 0.05;
+          const auto out = integrate(col, {}, y, t, 1e-10);
+          for (int i = 0; i < 4; ++i) {
+            EXPECT_NEAR(out[2 * i], y[2 * i] + y[2 * i + 1] * t - 0.5 * 9.81 * t * t, 1e-9) << name;
+            EXPECT_NEAR(out[2 * i + 1], y[2 * i + 1] - 9.81 * t, 1e-9) << name;
+          }
+        },
+        k);
+  }
+}
+
+TEST(BsrLagrangian, UniformTranslationIsGalileanInvariant) {
+  // g = 0, base out of reach: a compressed column moving at U evolves like the one at rest, shifted
+  // by U t (the kernels depend on relative positions and velocities only).
+  const Material m = steel(0.9);
+  for (const char* name : {"pure_bsr", "density_aware", "smooth"}) {
+    const AnyKernel k = make_kernel(name, m);
+    std::visit(
+        [&](const auto& kernel) {
+          LagrangianColumn col(kernel, make_wall_kernel(m), 6, 3 * m.mass, 0.0);
+          std::vector<double> rest(12), moving(12);
+          for (int i = 0; i < 6; ++i) {
+            rest[2 * i] = moving[2 * i] = 1.0 + 0.9 * m.diameter * i;
+            rest[2 * i + 1] = 0.01 * std::sin(i);
+            moving[2 * i + 1] = rest[2 * i + 1] + 2.5;
+          }
+          const double t = 2e-4;
+          const BaseMotion far{-1e3, 0.0};
+          const auto a = integrate(col, far, rest, t, 1e-10);
+          const auto b = integrate(col, far, moving, t, 1e-10);
+          // Both runs carry CVODE's error (rtol 1e-10 of different magnitudes): agreement to that.
+          for (int i = 0; i < 6; ++i) {
+            EXPECT_NEAR(b[2 * i] - 2.5 * t, a[2 * i], 1e-9) << name << " node " << i;
+            EXPECT_NEAR(b[2 * i + 1] - 2.5, a[2 * i + 1], 1e-7 * (std::abs(a[2 * i + 1]) + 1.0))
+                << name << " node " << i;
+          }
+          EXPECT_GT(std::abs(a[11] - a[1]), 1e-3)
+              << name << ": the column should have sprung apart";
+        },
+        k);
+  }
+}
+
+TEST(BsrLagrangian, PureBsrWithOneNodePerParticleIsTheDem) {
+  // The same equations as the DEM column, integrated by CVODE (BDF, banded Jacobian) instead of
+  // velocity-Verlet: tau_r of one ball agrees within the DEM's own discretisation error (~3e-4).
+  const Material m = steel(0.9);
+  BsrSettings s;
+  s.kernel = "pure_bsr";
+  s.n_particles = 1;
+  s.cvode.rtol = 1e-8;
+  s.cvode.atol = 1e-14;
+  s.max_time = 10.0;
+  const core::HalfSine tap(30.0, 0.5 * m.diameter);
+  const BsrResult b = run_bsr(s, m, tap);
+  const dem::TapResult d = dem::run_dem(dem::dem_parameters(core::Case::from_string(
+      "", "t", {"scene.n_particles=1", "contact.restitution=0.9", "tap.amplitude_over_d=0.5"})));
+  ASSERT_TRUE(b.at_rest);
+  ASSERT_TRUE(d.at_rest);
+  EXPECT_NEAR(b.tau_r / d.tau_r, 1.0, 2e-3);
+  EXPECT_NEAR(b.launch_velocity / d.launch_velocity, 1.0, 2e-3);
+  EXPECT_NEAR(b.relaxed_height, m.diameter, 1e-6 * m.diameter);
+}
+
+}  // namespace
+}  // namespace tapdecay::bsr
