@@ -7,7 +7,11 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/bsr/kernels.hpp"
+#include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/core/physics.hpp"
+#include "tapdecay/core/tap.hpp"
 #include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/theory/theory.hpp"
 #include "tapdecay/version.hpp"
@@ -77,6 +81,28 @@ class SeriesWriter final : public dem::Observer {
   dem::Observer* forward_;
 };
 
+// The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as printed,
+// and with the measured launch speed.
+void add_theory(RunRecord& rec) {
+  const theory::Tap tap{rec.frequency, rec.amplitude, rec.gravity};
+  const double thr = rec.threshold;
+  if (rec.restitution < 1.0) {
+    rec.theory_tau_r = theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr).tau_r;
+    rec.theory_tau_r_printed =
+        theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr, theory::Variant::printed)
+            .tau_r;
+    rec.theory_tau_r_launch =
+        std::isfinite(rec.launch_velocity) && rec.launch_velocity > 0
+            ? theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr,
+                                   theory::Variant::self_consistent, rec.launch_velocity)
+                  .tau_r
+            : std::nan("");
+  } else {
+    rec.theory_tau_r = rec.theory_tau_r_printed = rec.theory_tau_r_launch =
+        std::numeric_limits<double>::infinity();
+  }
+}
+
 RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const dem::TapResult& r) {
   RunRecord rec;
   rec.status = r.at_rest ? "at_rest" : "not_at_rest";
@@ -105,30 +131,24 @@ RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const de
   rec.steps_plain = r.steps_plain;
   rec.contact_steps = r.contact_steps;
   rec.relax_steps = r.relax_steps;
-  // The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as
-  // printed, and with the measured launch speed.
-  const theory::Tap tap{p.frequency, p.amplitude, p.gravity};
-  const double thr = rec.threshold;
-  if (p.restitution < 1.0) {
-    rec.theory_tau_r = theory::rest_time_1d(p.n_particles, p.restitution, tap, thr).tau_r;
-    rec.theory_tau_r_printed =
-        theory::rest_time_1d(p.n_particles, p.restitution, tap, thr, theory::Variant::printed)
-            .tau_r;
-    rec.theory_tau_r_launch =
-        std::isfinite(r.launch_velocity) && r.launch_velocity > 0
-            ? theory::rest_time_1d(p.n_particles, p.restitution, tap, thr,
-                                   theory::Variant::self_consistent, r.launch_velocity)
-                  .tau_r
-            : std::nan("");
-  } else {
-    rec.theory_tau_r = rec.theory_tau_r_printed = rec.theory_tau_r_launch =
-        std::numeric_limits<double>::infinity();
-  }
+  add_theory(rec);
   return rec;
 }
 
 void write_record(io::Location& s, const RunRecord& r) {
+  s.attr("engine", r.engine);
   s.attr("status", r.status);
+  if (r.engine == "bsr") {
+    s.attr("relaxed_height", r.relaxed_height);
+    for (auto [name, v] : std::initializer_list<std::pair<const char*, std::int64_t>>{
+             {"cvode_steps", r.cvode_steps},
+             {"cvode_rhs_evals", r.cvode_rhs_evals},
+             {"cvode_jac_evals", r.cvode_jac_evals},
+             {"cvode_nonlinear_iters", r.cvode_nonlinear_iters},
+             {"cvode_linear_iters", r.cvode_linear_iters},
+             {"cvode_error_test_fails", r.cvode_error_test_fails}})
+      s.attr(name, v);
+  }
   s.attr("n_particles", static_cast<std::int64_t>(r.n_particles));
   for (auto [name, v] : std::initializer_list<std::pair<const char*, double>>{
            {"restitution", r.restitution},
@@ -182,7 +202,126 @@ std::filesystem::path run_file_path(const core::Case& c) {
   return std::filesystem::path(c.string("output.directory")) / (run_name(c) + ".h5");
 }
 
+namespace {
+
+bsr::Material bsr_material(const core::Case& c) {
+  const double d = c.real("particles.diameter");
+  return {sphere_mass(d, c.real("particles.density")), d, c.real("contact.restitution"),
+          c.real("contact.wall_restitution"), c.real("contact.contact_time")};
+}
+
+bsr::BsrSettings bsr_settings(const core::Case& c) {
+  bsr::BsrSettings s;
+  s.kernel = c.string("bsr.kernel");
+  s.n_particles = static_cast<int>(c.integer("scene.n_particles"));
+  s.nodes_per_particle = static_cast<int>(c.integer("bsr.nodes_per_particle"));
+  s.gravity = c.real("scene.gravity");
+  s.cvode.method = bsr::parse_method(c.string("bsr.method"));
+  s.cvode.rtol = c.real("bsr.rtol");
+  s.cvode.atol = c.real("bsr.atol");
+  s.cvode.max_steps = 10'000'000;
+  s.relax_time = c.real("bsr.relax_time");
+  s.rest_threshold = c.real("protocol.rest_threshold");
+  s.max_time = c.real("protocol.max_time");
+  s.sample_interval = c.real("output.sample_interval");
+  return s;
+}
+
+// The continuum engine: run, then write the run file in one go (its series are kept in memory).
+RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const bsr::Material mat = bsr_material(c);
+  const bsr::BsrSettings s = bsr_settings(c);
+  const double amplitude = c.real("tap.amplitude_over_d") * mat.diameter *
+                           (1.0 + c.real("tap.amplitude_relative_shift"));
+  const auto tap =
+      core::make_waveform(c.string("tap.waveform"), c.real("tap.frequency"), amplitude);
+  const bsr::BsrResult r = bsr::run_bsr(s, mat, *tap);
+  RunRecord rec;
+  rec.engine = "bsr";
+  rec.status = r.at_rest ? "at_rest" : "not_at_rest";
+  rec.n_particles = s.n_particles;
+  rec.restitution = mat.restitution;
+  rec.wall_restitution = mat.wall_restitution;
+  rec.amplitude_over_d = c.real("tap.amplitude_over_d");
+  rec.amplitude = amplitude;
+  rec.frequency = c.real("tap.frequency");
+  rec.diameter = mat.diameter;
+  rec.mass = mat.mass;
+  rec.gravity = s.gravity;
+  rec.contact_time = mat.contact_time;
+  rec.dt = std::nan("");
+  rec.threshold = s.rest_threshold;
+  rec.v_peak = r.v_peak;
+  rec.tau_r = r.tau_r;
+  rec.e0 = r.e0;
+  rec.e_max = r.e_max;
+  rec.t_e_max = std::nan("");
+  rec.launch_velocity = r.launch_velocity;
+  rec.launch_time = std::nan("");
+  rec.steps_taken = rec.cvode_steps = r.tap_stats.steps;
+  rec.steps_plain = 0;
+  rec.relaxed_height = r.relaxed_height;
+  rec.cvode_rhs_evals = r.tap_stats.rhs_evals;
+  rec.cvode_jac_evals = r.tap_stats.jac_evals;
+  rec.cvode_nonlinear_iters = r.tap_stats.nonlinear_iters;
+  rec.cvode_linear_iters = r.tap_stats.linear_iters;
+  rec.cvode_error_test_fails = r.tap_stats.error_test_fails;
+  rec.relax_steps = r.relax_stats.steps;
+  add_theory(rec);
+  rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (options.file.empty()) return rec;
+  std::filesystem::create_directories(
+      options.file.parent_path().empty() ? std::filesystem::path(".") : options.file.parent_path());
+  const std::filesystem::path part = options.file.string() + ".part";
+  try {
+    {
+      io::File f(part, io::File::Mode::create);
+      f.attr("tapdecay_version", std::string(kVersion));
+      f.attr("case", c.without_sweep().to_toml());
+      f.attr("created_utc", utc_now());
+      f.attr("status", rec.status);
+      io::Group g = f.create_group("series");
+      auto col = [&](auto get) {
+        std::vector<double> v;
+        for (const auto& x : r.series) v.push_back(get(x));
+        return v;
+      };
+      g.write("time", col([](const bsr::BsrSample& x) { return x.time; }));
+      g.write("energy", col([](const bsr::BsrSample& x) { return x.energy; }));
+      g.write("kinetic", col([](const bsr::BsrSample& x) { return x.kinetic; }));
+      g.write("gravitational", col([](const bsr::BsrSample& x) { return x.gravitational; }));
+      g.write("elastic", col([](const bsr::BsrSample& x) { return x.interaction + x.wall; }));
+      g.write("z_cm", col([](const bsr::BsrSample& x) { return x.z_cm; }));
+      g.write("v_cm", col([](const bsr::BsrSample& x) { return x.v_cm; }));
+      io::Group sum = f.create_group("summary");
+      write_record(sum, rec);
+      f.create_group("rest_state").write("z", r.rest_z);
+      io::Group fin = f.create_group("final_state");
+      fin.write("z", r.final_z);
+      fin.write("v", r.final_u);
+    }
+    std::filesystem::rename(part, options.file);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(part, ec);
+    throw;
+  }
+  return rec;
+}
+
+}  // namespace
+
+std::vector<std::string> validate_case(const core::Case& c) {
+  if (c.string("scene.engine") == "bsr") {
+    bsr::make_kernel(c.string("bsr.kernel"), bsr_material(c));  // throws InputError if invalid
+    return {};
+  }
+  return dem::dem_parameters(c).warnings;
+}
+
 RunRecord run_case(const core::Case& c, const RunOptions& options) {
+  if (c.string("scene.engine") == "bsr") return run_bsr_case(c, options);
   const dem::DemParameters p = dem::dem_parameters(c);
   const auto start = std::chrono::steady_clock::now();
   RunRecord rec;
@@ -231,7 +370,17 @@ RunRecord read_run_record(const std::filesystem::path& file) {
   io::File f(file, io::File::Mode::read);
   io::Group s = f.open_group("summary");
   RunRecord r;
+  if (s.has_attr("engine")) r.engine = s.attr_string("engine");
   r.status = s.attr_string("status");
+  if (r.engine == "bsr") {
+    r.relaxed_height = s.attr_real("relaxed_height");
+    r.cvode_steps = s.attr_integer("cvode_steps");
+    r.cvode_rhs_evals = s.attr_integer("cvode_rhs_evals");
+    r.cvode_jac_evals = s.attr_integer("cvode_jac_evals");
+    r.cvode_nonlinear_iters = s.attr_integer("cvode_nonlinear_iters");
+    r.cvode_linear_iters = s.attr_integer("cvode_linear_iters");
+    r.cvode_error_test_fails = s.attr_integer("cvode_error_test_fails");
+  }
   r.n_particles = static_cast<int>(s.attr_integer("n_particles"));
   auto d = [&](const char* name) { return s.attr_real(name); };
   auto i = [&](const char* name) { return s.attr_integer(name); };
@@ -296,9 +445,13 @@ void write_summary_json(const std::filesystem::path& file, const RunRecord& r) {
 
 std::string format_summary(const RunRecord& r) {
   std::string s;
-  s += fmt::format("N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s, dt = t_c/{:g}\n",
-                   r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time,
-                   r.contact_time / r.dt);
+  if (r.engine == "bsr")
+    s += fmt::format("continuum (BSR), N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s\n",
+                     r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time);
+  else
+    s += fmt::format("N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s, dt = t_c/{:g}\n",
+                     r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time,
+                     r.contact_time / r.dt);
   if (r.status == "at_rest")
     s += fmt::format("rest time tau_r      = {:.6g} s\n", r.tau_r);
   else
@@ -309,6 +462,16 @@ std::string format_summary(const RunRecord& r) {
   s += fmt::format("theory with the measured launch speed = {:.6g} s\n", r.theory_tau_r_launch);
   s += fmt::format("launch speed = {:.4f} v_peak (v_peak = {:.4g} m/s), E_max = {:.4f} E0\n",
                    r.launch_velocity / r.v_peak, r.v_peak, r.e_max / r.e0);
+  if (r.engine == "bsr") {
+    s += fmt::format("relaxed column height = {:.4f} N d\n",
+                     r.relaxed_height / (r.n_particles * r.diameter));
+    s += fmt::format(
+        "CVODE: {} steps, {} rhs evaluations, {} Jacobians, {} error test failures, "
+        "wall time {:.3g} s\n",
+        r.cvode_steps, r.cvode_rhs_evals, r.cvode_jac_evals, r.cvode_error_test_fails,
+        r.wall_time_s);
+    return s;
+  }
   s += fmt::format("collisions: {} particle-particle, {} particle-base\n", r.collisions_pp,
                    r.collisions_pw);
   s += fmt::format("steps: {} taken, {} plain ({:.1f}x fewer), wall time {:.3g} s\n", r.steps_taken,

@@ -519,7 +519,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
                        point.real("tap.amplitude_relative_shift") +
                            static_cast<double>(m) * spec.perturbation);
       // Validates the combination (e.g. the stability limit) before anything runs.
-      for (const auto& w : dem::dem_parameters(run).warnings) warnings.insert(w);
+      for (const auto& w : validate_case(run)) warnings.insert(w);
       SweepRunRow row;
       row.point = p;
       row.member = m;

@@ -38,7 +38,7 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
                  "(use `tapdecay sweep`).\n",
                  file.c_str());
   const core::Case one = c.without_sweep();
-  for (const auto& w : dem::dem_parameters(one).warnings)
+  for (const auto& w : app::validate_case(one))
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressPrinter progress;
   app::RunOptions opt;
@@ -214,7 +214,7 @@ int main(int argc, char** argv) {
     if (*th) return cmd_theory(file, sets, n_list, launch_factor);
     if (*check) {
       const auto c = load(file, sets);
-      for (const auto& w : tapdecay::dem::dem_parameters(c.without_sweep()).warnings)
+      for (const auto& w : tapdecay::app::validate_case(c.without_sweep()))
         std::fprintf(stderr, "warning: %s\n", w.c_str());
       std::printf("%s", c.to_toml().c_str());
       return tapdecay::kExitOk;

@@ -41,7 +41,8 @@ std::vector<KeySpec> make_schema() {
       // (issue #3) add choices here.
       choice("scene.type", "column1d", {"column1d"},
              "The system: a 1D column of N spheres on a tapped base."),
-      choice("scene.engine", "dem", {"dem"}, "The engine that runs the scene."),
+      choice("scene.engine", "dem", {"dem", "bsr"},
+             "The engine: dem (particles) or bsr (the continuum BSR model, Eq. 16; docs/bsr.md)."),
       integer("scene.n_particles", 10, 1, 100000, "N, the number of particles."),
       real("scene.gravity", 9.81, 0.0, 1000.0, true, false, "m/s^2", "g, along -z."),
 
@@ -90,6 +91,23 @@ std::vector<KeySpec> make_schema() {
               "Run even if dt exceeds the stability limit of the contact stiffness (for tests)."),
       real("integrator.max_overlap_fraction", 0.5, 0.0, 2.0, true, false, "",
            "A run stops with a diagnostic if an overlap exceeds this fraction of d."),
+
+      // The continuum engine (scene.engine = "bsr"); the contact keys above give its kernels'
+      // defaults (docs/bsr.md).
+      choice("bsr.kernel", "pure_bsr", {"pure_bsr", "density_aware", "smooth"},
+             "Interaction kernel Theta of Eq. 16 (docs/bsr.md)."),
+      choice("bsr.discretisation", "lagrangian", {"lagrangian"},
+             "Lagrangian mass-coordinate nodes (the Eulerian grid comes with issue #3)."),
+      integer("bsr.nodes_per_particle", 1, 1, 1000,
+              "Nodes per particle length; 1 with pure_bsr is the DEM's equation of motion."),
+      choice(
+          "bsr.method", "bdf_band", {"bdf_band", "bdf_gmres", "adams"},
+          "CVODE method: BDF with a banded Jacobian, BDF with GMRES and a band preconditioner, or "
+          "Adams."),
+      real("bsr.rtol", 1e-6, 0.0, 1.0, true, true, "", "CVODE relative tolerance."),
+      real("bsr.atol", 1e-12, 0.0, 1.0, true, true, "", "CVODE absolute tolerance (m, m/s)."),
+      real("bsr.relax_time", 0.05, 0.0, 1e3, true, false, "s",
+           "Longest relaxation under gravity (with extra damping) before the tap."),
 
       text("output.directory", "runs", "Folder for run files (created)."),
       text("output.name", "", "Run name; empty: the case file's name."),

@@ -4,3 +4,4 @@ tapdecay_test(cli_test SOURCES test_cli.cpp LIBS tapdecay_app LABEL unit TIMEOUT
 target_compile_definitions(cli_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(cli_test tapdecay)
 
+tapdecay_test(app_bsr_engine_test SOURCES test_bsr_engine.cpp LIBS tapdecay_app LABEL physics)

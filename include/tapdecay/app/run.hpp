@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/dem/engine.hpp"
@@ -14,8 +15,9 @@ namespace tapdecay::app {
 // The scalar outcome of one run: what /summary of a run file holds and what a sweep table row
 // holds.
 struct RunRecord {
-  std::string status;   // "at_rest", "not_at_rest" or "failed"
-  std::string message;  // the diagnostic of a failed run
+  std::string engine = "dem";  // scene.engine
+  std::string status;          // "at_rest", "not_at_rest" or "failed"
+  std::string message;         // the diagnostic of a failed run
   int n_particles = 0;
   double restitution = 0, wall_restitution = 0, amplitude_over_d = 0, amplitude = 0, frequency = 0,
          diameter = 0, mass = 0, gravity = 0, contact_time = 0, dt = 0, threshold = 0, v_peak = 0;
@@ -24,7 +26,14 @@ struct RunRecord {
                contact_steps = 0, relax_steps = 0;
   double wall_time_s = 0;
   double theory_tau_r = 0, theory_tau_r_printed = 0, theory_tau_r_launch = 0;
+  // The continuum engine only: relaxed column height and CVODE's counters for the tap.
+  double relaxed_height = 0;
+  std::int64_t cvode_steps = 0, cvode_rhs_evals = 0, cvode_jac_evals = 0, cvode_nonlinear_iters = 0,
+               cvode_linear_iters = 0, cvode_error_test_fails = 0;
 };
+
+// Checks a case before it runs (the engine's own cross-checks) and returns its warnings.
+std::vector<std::string> validate_case(const core::Case& c);
 
 struct RunOptions {
   std::filesystem::path file;         // run file to write; empty: no file
