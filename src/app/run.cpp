@@ -184,6 +184,40 @@ void write_record(io::Location& s, const RunRecord& r) {
     s.attr(name, v);
 }
 
+// Writes a run file atomically: to FILE.part, renamed when complete; nothing is left on failure.
+// `body` fills the file between the root attributes and the states common to both engines.
+template <class Body>
+void write_run_file(const std::filesystem::path& file, const core::Case& c, Body body) {
+  std::filesystem::create_directories(file.parent_path().empty() ? std::filesystem::path(".")
+                                                                 : file.parent_path());
+  const std::filesystem::path part = file.string() + ".part";
+  try {
+    {
+      io::File f(part, io::File::Mode::create);
+      f.attr("tapdecay_version", std::string(kVersion));
+      f.attr("case", c.without_sweep().to_toml());
+      f.attr("created_utc", utc_now());
+      body(f);
+    }
+    std::filesystem::rename(part, file);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(part, ec);
+    throw;
+  }
+}
+
+void write_outcome(io::File& f, const RunRecord& rec, const std::vector<double>& rest_z,
+                   const std::vector<double>& final_z, const std::vector<double>& final_v) {
+  f.attr("status", rec.status);
+  io::Group s = f.create_group("summary");
+  write_record(s, rec);
+  f.create_group("rest_state").write("z", rest_z);
+  io::Group fin = f.create_group("final_state");
+  fin.write("z", final_z);
+  fin.write("v", final_v);
+}
+
 std::string json_number(double x) {
   if (!std::isfinite(x)) return "null";
   return fmt::format("{:.17g}", x);
@@ -271,42 +305,22 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
   add_theory(rec);
   rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (options.file.empty()) return rec;
-  std::filesystem::create_directories(
-      options.file.parent_path().empty() ? std::filesystem::path(".") : options.file.parent_path());
-  const std::filesystem::path part = options.file.string() + ".part";
-  try {
-    {
-      io::File f(part, io::File::Mode::create);
-      f.attr("tapdecay_version", std::string(kVersion));
-      f.attr("case", c.without_sweep().to_toml());
-      f.attr("created_utc", utc_now());
-      f.attr("status", rec.status);
-      io::Group g = f.create_group("series");
-      auto col = [&](auto get) {
-        std::vector<double> v;
-        for (const auto& x : r.series) v.push_back(get(x));
-        return v;
-      };
-      g.write("time", col([](const bsr::BsrSample& x) { return x.time; }));
-      g.write("energy", col([](const bsr::BsrSample& x) { return x.energy; }));
-      g.write("kinetic", col([](const bsr::BsrSample& x) { return x.kinetic; }));
-      g.write("gravitational", col([](const bsr::BsrSample& x) { return x.gravitational; }));
-      g.write("elastic", col([](const bsr::BsrSample& x) { return x.interaction + x.wall; }));
-      g.write("z_cm", col([](const bsr::BsrSample& x) { return x.z_cm; }));
-      g.write("v_cm", col([](const bsr::BsrSample& x) { return x.v_cm; }));
-      io::Group sum = f.create_group("summary");
-      write_record(sum, rec);
-      f.create_group("rest_state").write("z", r.rest_z);
-      io::Group fin = f.create_group("final_state");
-      fin.write("z", r.final_z);
-      fin.write("v", r.final_u);
-    }
-    std::filesystem::rename(part, options.file);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(part, ec);
-    throw;
-  }
+  write_run_file(options.file, c, [&](io::File& f) {
+    io::Group g = f.create_group("series");
+    auto col = [&](auto get) {
+      std::vector<double> v;
+      for (const auto& x : r.series) v.push_back(get(x));
+      return v;
+    };
+    g.write("time", col([](const bsr::BsrSample& x) { return x.time; }));
+    g.write("energy", col([](const bsr::BsrSample& x) { return x.energy; }));
+    g.write("kinetic", col([](const bsr::BsrSample& x) { return x.kinetic; }));
+    g.write("gravitational", col([](const bsr::BsrSample& x) { return x.gravitational; }));
+    g.write("elastic", col([](const bsr::BsrSample& x) { return x.interaction + x.wall; }));
+    g.write("z_cm", col([](const bsr::BsrSample& x) { return x.z_cm; }));
+    g.write("v_cm", col([](const bsr::BsrSample& x) { return x.v_cm; }));
+    write_outcome(f, rec, r.rest_z, r.final_z, r.final_u);
+  });
   return rec;
 }
 
@@ -329,37 +343,15 @@ RunRecord run_case(const core::Case& c, const RunOptions& options) {
     const dem::TapResult r = dem::run_dem(p, options.progress);
     rec = make_record(c, p, r);
   } else {
-    std::filesystem::create_directories(options.file.parent_path().empty()
-                                            ? std::filesystem::path(".")
-                                            : options.file.parent_path());
-    const std::filesystem::path part = options.file.string() + ".part";
-    try {
-      dem::TapResult r;
-      {
-        io::File f(part, io::File::Mode::create);
-        f.attr("tapdecay_version", std::string(kVersion));
-        f.attr("case", c.without_sweep().to_toml());
-        f.attr("created_utc", utc_now());
-        SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress);
-        r = dem::run_dem(p, &writer);
-        writer.finish();
-        rec = make_record(c, p, r);
-        rec.wall_time_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        f.attr("status", rec.status);
-        io::Group s = f.create_group("summary");
-        write_record(s, rec);
-        f.create_group("rest_state").write("z", r.rest_z);
-        io::Group fin = f.create_group("final_state");
-        fin.write("z", r.final_z);
-        fin.write("v", r.final_v);
-      }
-      std::filesystem::rename(part, options.file);
-    } catch (...) {
-      std::error_code ec;
-      std::filesystem::remove(part, ec);
-      throw;
-    }
+    write_run_file(options.file, c, [&](io::File& f) {
+      SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress);
+      const dem::TapResult r = dem::run_dem(p, &writer);
+      writer.finish();
+      rec = make_record(c, p, r);
+      rec.wall_time_s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      write_outcome(f, rec, r.rest_z, r.final_z, r.final_v);
+    });
     return rec;  // wall_time_s as stored in the file
   }
   rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
