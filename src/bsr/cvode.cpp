@@ -12,6 +12,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <limits>
@@ -253,6 +254,22 @@ struct Cvode::Impl {
     }
     t_current = t_reached;
     if (rhs_exception) std::rethrow_exception(std::exchange(rhs_exception, nullptr));
+    if (task == CV_NORMAL) {
+      // CV_NORMAL interpolates back from CVODE's internal time, which is at or past t_target. If it
+      // is not (the step size underflowed: t + h == t, which CVODE only warns about), the returned
+      // state belongs to an earlier time: refuse it instead of passing it on.
+      sunrealtype t_internal = t_reached;
+      CVodeGetCurrentTime(mem.get(), &t_internal);
+      const double span = std::abs(t_target) + std::abs(t_internal) + 1e-300;
+      if ((t_target - t_internal) > 1e-12 * span) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf,
+                      "CVode stalled: its internal time %.17g is behind the output time %.17g "
+                      "(the step size underflowed)",
+                      static_cast<double>(t_internal), t_target);
+        throw SolverError(buf, CV_TOO_CLOSE);
+      }
+    }
     std::copy_n(vec_data(y.get()), n, y_out.begin());
     return t_reached;
   }
