@@ -2,3 +2,5 @@
 # so the default build stays fast; configure with -DTAPDECAY_BENCH=OFF to skip it altogether.
 add_executable(tapdecay_dt_study dt_study.cpp)
 target_link_libraries(tapdecay_dt_study PRIVATE tapdecay_app tapdecay_warnings)
+add_executable(tapdecay_bsr_work_precision bsr_work_precision.cpp)
+target_link_libraries(tapdecay_bsr_work_precision PRIVATE tapdecay_app tapdecay_warnings)
