@@ -2,9 +2,9 @@
 // the Lagrangian mass-coordinate column integrated by CVODE, for a fixed scene (eps = 0.9, A/d = 1,
 // f = 30 Hz, t_c = 1e-5 s, steel d = 5 mm; N = 5 and 20; kernels pure_bsr and density_aware), over
 // a matrix of CVODE relative tolerances x nodes per particle x methods. Every run goes through
-// bsr::run_bsr (relaxation, tap, E(t), tau_r) and records its wall and CPU time, CVODE's counters of
-// the tap (BsrResult::tap_stats), tau_r and the series E(t)/E0. The errors against the references
-// are computed by bench/plot_bsr_work_precision.py from the JSON written here.
+// bsr::run_bsr (relaxation, tap, E(t), tau_r) and records its wall and CPU time, CVODE's counters
+// of the tap (BsrResult::tap_stats), tau_r and the series E(t)/E0. The errors against the
+// references are computed by bench/plot_bsr_work_precision.py from the JSON written here.
 //
 // Three groups of runs:
 //   sens    sensitivity: `--members` runs of one setting (`--sens kernel:nodes,...` x `--n` x
@@ -167,8 +167,7 @@ void child_run(const Task& t, const Scene& sc, int fd) {
   s.max_time = sc.max_time;
   s.sample_interval = sc.sample_interval;
   s.kernel_overrides = sc.kernel_overrides;
-  const core::HalfSine tap(sc.frequency,
-                           sc.amplitude_over_d * kDiameter * (1.0 + 1e-9 * t.member));
+  const core::HalfSine tap(sc.frequency, sc.amplitude_over_d * kDiameter * (1.0 + 1e-9 * t.member));
   std::string status, message;
   bsr::BsrResult r;
   const double c0 = thread_cpu_seconds();
@@ -261,8 +260,9 @@ void run_isolated(Task& t, const Scene& sc, double timeout) {
   rusage ru{};
   wait4(pid, &wstatus, 0, &ru);
   t.wall_s = seconds_since(t0);
-  t.cpu_s = static_cast<double>(ru.ru_utime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_utime.tv_usec) +
-            static_cast<double>(ru.ru_stime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_stime.tv_usec);
+  t.cpu_s =
+      static_cast<double>(ru.ru_utime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_utime.tv_usec) +
+      static_cast<double>(ru.ru_stime.tv_sec) + 1e-6 * static_cast<double>(ru.ru_stime.tv_usec);
   if (timed_out) {
     t.status = "timeout";
     t.message = "killed after " + num(timeout) + " s of wall time (" + num(t.cpu_s) + " CPU-s)";
@@ -295,9 +295,15 @@ std::vector<T> parse_list(const std::string& s, T (*conv)(const std::string&)) {
     if (!item.empty()) v.push_back(conv(item));
   return v;
 }
-double to_d(const std::string& s) { return std::stod(s); }
-int to_i(const std::string& s) { return std::stoi(s); }
-std::string to_s(const std::string& s) { return s; }
+double to_d(const std::string& s) {
+  return std::stod(s);
+}
+int to_i(const std::string& s) {
+  return std::stoi(s);
+}
+std::string to_s(const std::string& s) {
+  return s;
+}
 
 struct Options {
   std::string out;
@@ -406,8 +412,7 @@ int main(int argc, char** argv) try {
       const auto e = v.find('=');
       if (e == std::string::npos) usage("--kernel-override wants NAME=VALUE");
       o.scene.kernel_overrides[v.substr(0, e)] = std::stod(v.substr(e + 1));
-    }
-    else
+    } else
       usage(("unknown option " + a).c_str());
   }
   for (const auto& m : o.methods) bsr::parse_method(m);  // throws for an unknown name
@@ -479,11 +484,11 @@ int main(int argc, char** argv) try {
   std::printf(
       "BSR work-precision: eps = %g, A/d = %g, f = %g Hz, t_c = %g s, atol = %g; %zu runs in %zu "
       "chains on %d threads (run budget %g CPU-s, run timeout %g s, deadline %g s)\n",
-      o.scene.eps, o.scene.amplitude_over_d, o.scene.frequency, o.scene.contact_time,
-      o.scene.atol, ntasks, chains.size(), jobs, o.run_budget, o.run_timeout, o.deadline);
-  std::printf("%-6s %-13s %3s %5s %-9s %7s %3s %-11s %12s %9s %9s %8s %8s %8s\n", "group",
-              "kernel", "N", "nodes", "method", "rtol", "mem", "status", "tau_r [s]", "steps",
-              "rhs", "cpu [s]", "wall [s]", "H/(N d)");
+      o.scene.eps, o.scene.amplitude_over_d, o.scene.frequency, o.scene.contact_time, o.scene.atol,
+      ntasks, chains.size(), jobs, o.run_budget, o.run_timeout, o.deadline);
+  std::printf("%-6s %-13s %3s %5s %-9s %7s %3s %-11s %12s %9s %9s %8s %8s %8s\n", "group", "kernel",
+              "N", "nodes", "method", "rtol", "mem", "status", "tau_r [s]", "steps", "rhs",
+              "cpu [s]", "wall [s]", "H/(N d)");
   std::fflush(stdout);
 
   const auto start = clock_type::now();
@@ -502,18 +507,21 @@ int main(int argc, char** argv) try {
       << ", \"sample_interval\": " << num(o.scene.sample_interval)
       << ", \"series_dt\": " << num(o.scene.series_dt)
       << ", \"max_time\": " << num(o.scene.max_time) << ", \"rest_threshold\": 1e-05"
-      << ", \"kernel_overrides\": {" << [&] {
-           std::string l;
-           for (const auto& [k, v] : o.scene.kernel_overrides)
-             l += (l.empty() ? "" : ", ") + quote(k) + ": " + num(v);
-           return l;
-         }() << "}},\n"
-      << "  \"ref_rtol\": " << num(o.ref_rtol) << ", \"ref_methods\": " << [&] {
-           std::string l = "[";
-           for (std::size_t k = 0; k < o.ref_methods.size(); ++k)
-             l += (k ? ", " : "") + quote(o.ref_methods[k]);
-           return l + "]";
-         }()
+      << ", \"kernel_overrides\": {" <<
+        [&] {
+          std::string l;
+          for (const auto& [k, v] : o.scene.kernel_overrides)
+            l += (l.empty() ? "" : ", ") + quote(k) + ": " + num(v);
+          return l;
+        }()
+      << "}},\n"
+      << "  \"ref_rtol\": " << num(o.ref_rtol) << ", \"ref_methods\": " <<
+        [&] {
+          std::string l = "[";
+          for (std::size_t k = 0; k < o.ref_methods.size(); ++k)
+            l += (k ? ", " : "") + quote(o.ref_methods[k]);
+          return l + "]";
+        }()
       << ", \"members\": " << o.members << ", \"run_budget_cpu_s\": " << num(o.run_budget)
       << ", \"run_timeout_s\": " << num(o.run_timeout) << ", \"deadline_s\": " << num(o.deadline)
       << ",\n  \"wall_s\": " << num(total) << ", \"threads\": " << jobs
@@ -554,10 +562,11 @@ int main(int argc, char** argv) try {
           skip = "a looser run of this chain ended with " + local.status;
         const std::lock_guard<std::mutex> lock(lock_all);
         t = std::move(local);
-        std::printf("%-6s %-13s %3d %5d %-9s %7.0e %3d %-11s %12.7g %9ld %9ld %8.3f %8.3f %8.4f%s%s\n",
-                    t.group.c_str(), t.kernel.c_str(), t.n, t.nodes, t.method.c_str(), t.rtol,
-                    t.member, t.status.c_str(), t.tau_r, t.steps, t.rhs, t.cpu_s, t.wall_s,
-                    t.height, t.message.empty() ? "" : "  ", t.message.c_str());
+        std::printf(
+            "%-6s %-13s %3d %5d %-9s %7.0e %3d %-11s %12.7g %9ld %9ld %8.3f %8.3f %8.4f%s%s\n",
+            t.group.c_str(), t.kernel.c_str(), t.n, t.nodes, t.method.c_str(), t.rtol, t.member,
+            t.status.c_str(), t.tau_r, t.steps, t.rhs, t.cpu_s, t.wall_s, t.height,
+            t.message.empty() ? "" : "  ", t.message.c_str());
         std::fflush(stdout);
         write(seconds_since(start), NAN);
       }
@@ -569,8 +578,8 @@ int main(int argc, char** argv) try {
   const double total = seconds_since(start);
   const double others =
       std::max(0.0, (machine_busy_seconds() - busy0) - (own_cpu_seconds() - cpu0)) / total;
-  std::printf("wall time %.1f s on %d threads; other processes kept %.2f cores busy\n", total,
-              jobs, others);
+  std::printf("wall time %.1f s on %d threads; other processes kept %.2f cores busy\n", total, jobs,
+              others);
   write(total, others);
   if (!o.out.empty()) std::printf("wrote %s\n", o.out.c_str());
   return 0;

@@ -38,8 +38,7 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
                  "(use `tapdecay sweep`).\n",
                  file.c_str());
   const core::Case one = c.without_sweep();
-  for (const auto& w : app::validate_case(one))
-    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  for (const auto& w : app::validate_case(one)) std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressPrinter progress;
   app::RunOptions opt;
   if (one.boolean("output.write_file")) opt.file = app::run_file_path(one);

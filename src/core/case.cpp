@@ -199,7 +199,8 @@ struct Loader {
   }
 
   // Walks the tables of a case. Inside [sweep.vary] (in_vary) the path restarts: a swept key may
-  // be quoted ("scene.n_particles") or dotted (scene.n_particles, which TOML reads as nested tables).
+  // be quoted ("scene.n_particles") or dotted (scene.n_particles, which TOML reads as nested
+  // tables).
   void walk(const toml::value& table, const std::string& prefix, bool in_vary = false) {
     std::vector<std::string> keys;
     for (const auto& [k, _] : table.as_table()) keys.push_back(k);

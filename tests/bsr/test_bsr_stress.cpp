@@ -136,17 +136,19 @@ void check_invariants(const Case& c, const BsrResult& r) {
                 std::isfinite(s.wall) && std::isfinite(s.z_cm) && std::isfinite(s.v_cm))
         << "at t = " << s.time;
   }
-  EXPECT_TRUE(std::is_sorted(r.series.begin(), r.series.end(),
-                             [](const BsrSample& a, const BsrSample& b) { return a.time < b.time; }));
+  EXPECT_TRUE(
+      std::is_sorted(r.series.begin(), r.series.end(),
+                     [](const BsrSample& a, const BsrSample& b) { return a.time < b.time; }));
 }
 
 void report(const Case& c, const Outcome& o) {
   const BsrResult& r = o.r;
-  std::printf("[stress] %s: %s tau_r = %.6g s, t_end = %.4g s, H/(N d) = %.4f, E_max/E0 = %.3f, "
-              "%ld steps, %ld rhs, %ld error test fails, %.2f s\n",
-              describe(c).c_str(), r.at_rest ? "at rest," : "NOT at rest,", r.tau_r, r.final_time,
-              r.relaxed_height / (c.n * kD), r.e_max / r.e0, r.tap_stats.steps,
-              r.tap_stats.rhs_evals, r.tap_stats.error_test_fails, o.cpu_s);
+  std::printf(
+      "[stress] %s: %s tau_r = %.6g s, t_end = %.4g s, H/(N d) = %.4f, E_max/E0 = %.3f, "
+      "%ld steps, %ld rhs, %ld error test fails, %.2f s\n",
+      describe(c).c_str(), r.at_rest ? "at rest," : "NOT at rest,", r.tau_r, r.final_time,
+      r.relaxed_height / (c.n * kD), r.e_max / r.e0, r.tap_stats.steps, r.tap_stats.rhs_evals,
+      r.tap_stats.error_test_fails, o.cpu_s);
   ::testing::Test::RecordProperty(describe(c) + " tau_r", std::to_string(r.tau_r));
 }
 
@@ -204,9 +206,10 @@ void expect_energy_conserved(const char* kernel, double periods_wanted) {
   }
   ASSERT_FALSE(std::isnan(e_ref));
   const double periods = (o.r.final_time - t_first) / period;
-  std::printf("[stress] %s: E after the tap %.6g E0, max |E - E(%.4g s)| = %.3e E0 over %.0f wave "
-              "periods (T = %.3g s)\n",
-              describe(c).c_str(), e_ref / o.r.e0, t_first, drift / o.r.e0, periods, period);
+  std::printf(
+      "[stress] %s: E after the tap %.6g E0, max |E - E(%.4g s)| = %.3e E0 over %.0f wave "
+      "periods (T = %.3g s)\n",
+      describe(c).c_str(), e_ref / o.r.e0, t_first, drift / o.r.e0, periods, period);
   EXPECT_GE(periods, periods_wanted);
   EXPECT_LE(drift / o.r.e0, 1e-6) << describe(c);
 }

@@ -1,5 +1,5 @@
-// The tap: the motion of the base (DESIGN.md section 2), shared by the DEM and the continuum engines. The waveform is pluggable: add a class
-// here and one line in make_waveform().
+// The tap: the motion of the base (DESIGN.md section 2), shared by the DEM and the continuum
+// engines. The waveform is pluggable: add a class here and one line in make_waveform().
 #pragma once
 
 #include <memory>

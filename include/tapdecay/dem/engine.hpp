@@ -232,18 +232,17 @@ class TapRun {
     while (step_index < max_step) {
       if constexpr (Scene::supports_free_flight) {
         if (p_.skip_free_flight && c.active == 0) {
-          // With no contact active, every particle flies ballistically. After the tap the base rests
-          // at base_rest; during it, no particle can touch the base while it stays above the base's
-          // highest point, and the jump is re-checked at the end of the tap.
+          // With no contact active, every particle flies ballistically. After the tap the base
+          // rests at base_rest; during it, no particle can touch the base while it stays above the
+          // base's highest point, and the jump is re-checked at the end of the tap.
           const bool tapping = t < t_end;
           double tau = s_.time_to_next_contact(tapping ? tap_.max_position() : base_rest);
           if (tapping) tau = std::min(tau, t_end - t);
-          // Land one step before the grid point at which plain stepping would first see the contact;
-          // stepping resumes there as a plain stepper would, up to round-off (velocity-Verlet is
-          // exact under gravity alone, in exact arithmetic).
-          std::int64_t jump = std::isfinite(tau)
-                                  ? static_cast<std::int64_t>(std::floor(tau / dt)) - 1
-                                  : max_step;
+          // Land one step before the grid point at which plain stepping would first see the
+          // contact; stepping resumes there as a plain stepper would, up to round-off
+          // (velocity-Verlet is exact under gravity alone, in exact arithmetic).
+          std::int64_t jump =
+              std::isfinite(tau) ? static_cast<std::int64_t>(std::floor(tau / dt)) - 1 : max_step;
           jump = std::min(jump, max_step - step_index);
           if (jump >= 2) {
             const double t1 = static_cast<double>(step_index + jump) * dt;

@@ -1,4 +1,5 @@
-// The tap waveforms live in core (shared with the continuum engine); the DEM uses them by these names.
+// The tap waveforms live in core (shared with the continuum engine); the DEM uses them by these
+// names.
 #pragma once
 
 #include "tapdecay/core/tap.hpp"
