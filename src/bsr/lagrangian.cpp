@@ -99,23 +99,6 @@ NodeEnergies LagrangianColumn<K>::energies(BaseMotion base, std::span<const doub
 }
 
 template <class K>
-double LagrangianColumn<K>::kernel_power(std::span<const double> y) const {
-  std::vector<double> ydot(2 * n_);
-  rhs({-1e300, 0.0}, y, ydot);  // base far below: kernel forces and gravity only
-  double p = 0.0;
-  for (std::size_t i = 0; i < n_; ++i) p += m_ * y[2 * i + 1] * (ydot[2 * i + 1] + g_);
-  return p;
-}
-
-template <class K>
-double LagrangianColumn<K>::wall_power(BaseMotion base, std::span<const double> y) const {
-  double p = 0.0;
-  for (std::size_t i = 0; i < n_; ++i)
-    p += m_ * y[2 * i + 1] * wall_.theta(y[2 * i] - base.position, y[2 * i + 1] - base.velocity);
-  return p;
-}
-
-template <class K>
 long LagrangianColumn<K>::band(std::span<const double> y) const {
   std::size_t k = 1;
   for (std::size_t i = 0; i < n_; ++i) {

@@ -47,9 +47,6 @@ class LagrangianColumn {
   // Right-hand side for CVODE: 0, or 1 (recoverable) if two nodes have crossed.
   int rhs(BaseMotion base, std::span<const double> y, std::span<double> ydot) const;
   NodeEnergies energies(BaseMotion base, std::span<const double> y) const;
-  // sum_ij m_i u_i F_ij: the power of the kernel forces (Eq. 17), and of the base on the nodes, W.
-  double kernel_power(std::span<const double> y) const;
-  double wall_power(BaseMotion base, std::span<const double> y) const;
   // Half-width of the Jacobian's band for the current state (see the header comment).
   long band(std::span<const double> y) const;
   std::string last_failure() const { return failure_; }
