@@ -247,6 +247,12 @@ bsr::Material bsr_material(const core::Case& c) {
 bsr::BsrSettings bsr_settings(const core::Case& c) {
   bsr::BsrSettings s;
   s.kernel = c.string("bsr.kernel");
+  s.kernel_overrides =
+      bsr::parse_overrides(c.string("bsr.kernel_parameters"), "bsr.kernel_parameters");
+  s.wall_overrides = bsr::parse_overrides(c.string("bsr.wall_parameters"), "bsr.wall_parameters");
+  s.discretisation = bsr::parse_discretisation(c.string("bsr.discretisation"));
+  s.reconstruction = bsr::parse_reconstruction(c.string("bsr.reconstruction"));
+  s.grid_height = c.real("bsr.grid_height_over_d") * c.real("particles.diameter");
   s.n_particles = static_cast<int>(c.integer("scene.n_particles"));
   s.nodes_per_particle = static_cast<int>(c.integer("bsr.nodes_per_particle"));
   s.gravity = c.real("scene.gravity");
@@ -258,6 +264,7 @@ bsr::BsrSettings bsr_settings(const core::Case& c) {
   s.rest_threshold = c.real("protocol.rest_threshold");
   s.max_time = c.real("protocol.max_time");
   s.sample_interval = c.real("output.sample_interval");
+  s.profiles = c.boolean("output.trajectories");
   return s;
 }
 
@@ -319,6 +326,25 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
     g.write("elastic", col([](const bsr::BsrSample& x) { return x.interaction + x.wall; }));
     g.write("z_cm", col([](const bsr::BsrSample& x) { return x.z_cm; }));
     g.write("v_cm", col([](const bsr::BsrSample& x) { return x.v_cm; }));
+    if (!r.profiles.empty()) {
+      // /profiles: the continuum state at each sample (docs/output.md).
+      io::Group p = f.create_group("profiles");
+      p.write("time", r.profile_time);
+      std::vector<double> flat;
+      for (const auto& row : r.profiles) flat.insert(flat.end(), row.begin(), row.end());
+      const std::size_t cols = r.profiles.front().size();
+      if (s.discretisation == bsr::Discretisation::eulerian) {
+        std::vector<double> centres(cols);
+        for (std::size_t k = 0; k < cols; ++k)
+          centres[k] = (static_cast<double>(k) + 0.5) * r.cell_width;
+        p.write("cell_centre", centres);
+        p.write_matrix("rho", r.profiles.size(), cols, flat);
+      } else {
+        p.write("node_mass",
+                std::vector<double>(cols, mat.mass * s.n_particles / static_cast<double>(cols)));
+        p.write_matrix("z", r.profiles.size(), cols, flat);
+      }
+    }
     write_outcome(f, rec, r.rest_z, r.final_z, r.final_u);
   });
   return rec;
@@ -328,7 +354,23 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
 
 std::vector<std::string> validate_case(const core::Case& c) {
   if (c.string("scene.engine") == "bsr") {
-    bsr::make_kernel(c.string("bsr.kernel"), bsr_material(c));  // throws InputError if invalid
+    // Throw InputError for an invalid kernel, parameter or override.
+    const bsr::BsrSettings s = bsr_settings(c);
+    auto named = [](const char* key, const InputError& e) {
+      std::vector<std::string> p;
+      for (const auto& x : e.problems()) p.push_back(std::string(key) + ": " + x);
+      return InputError(std::move(p));
+    };
+    try {
+      bsr::make_kernel(s.kernel, bsr_material(c), s.kernel_overrides);
+    } catch (const InputError& e) {
+      throw named("bsr.kernel_parameters", e);
+    }
+    try {
+      bsr::make_wall_kernel(bsr_material(c), s.wall_overrides);
+    } catch (const InputError& e) {
+      throw named("bsr.wall_parameters", e);
+    }
     return {};
   }
   return dem::dem_parameters(c).warnings;

@@ -3,6 +3,7 @@
 #include "tapdecay/bsr/kernels.hpp"
 
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -28,6 +29,40 @@ void check_positive(std::vector<std::string>& problems, std::string_view field, 
                   static_cast<int>(field.size()), field.data(), value, allow_zero ? ">= 0" : "> 0");
     problems.emplace_back(buf);
   }
+}
+
+KernelOverrides parse_overrides(std::string_view text, std::string_view key) {
+  KernelOverrides out;
+  auto trim = [](std::string_view v) {
+    while (!v.empty() && std::isspace(static_cast<unsigned char>(v.front()))) v.remove_prefix(1);
+    while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.remove_suffix(1);
+    return v;
+  };
+  auto bad = [&](std::string_view entry, const std::string& why) {
+    return InputError({std::string(key) + ": '" + std::string(entry) + "' " + why +
+                       " (expected \"name = value, ...\")"});
+  };
+  while (!trim(text).empty()) {
+    const std::size_t comma = text.find(',');
+    const std::string_view entry = trim(text.substr(0, comma));
+    text = comma == std::string_view::npos ? std::string_view{} : text.substr(comma + 1);
+    const std::size_t eq = entry.find('=');
+    if (eq == std::string_view::npos) throw bad(entry, "has no '='");
+    const std::string name(trim(entry.substr(0, eq)));
+    const std::string value(trim(entry.substr(eq + 1)));
+    if (name.empty()) throw bad(entry, "has no name");
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != value.size() || !std::isfinite(v))
+      throw bad(entry, "does not give a finite number");
+    if (!out.emplace(name, v).second) throw bad(entry, "repeats '" + name + "'");
+  }
+  return out;
 }
 
 namespace {

@@ -3,30 +3,274 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 #include <variant>
 
+#include "tapdecay/bsr/eulerian.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/lagrangian.hpp"
+#include "tapdecay/core/error.hpp"
 
 namespace tapdecay::bsr {
 namespace {
 
+// The density at which a density kernel's pressure sets in (rho_c); m/d for pair kernels.
 template <class K>
-BsrResult run_with(const K& kernel, const BsrSettings& s, const Material& mat,
-                   const core::Waveform& tap) {
-  const std::size_t n = static_cast<std::size_t>(s.n_particles * s.nodes_per_particle);
+double onset_density(const K& k, const Material& mat) {
+  if constexpr (requires { k.parameters().close_packing_density; })
+    return k.parameters().close_packing_density;
+  else
+    return close_packing_density(mat);
+}
+
+// L(h) = h sum_j W(j h) over the infinite uniform lattice of spacing h: its smoothed density is
+// L(h) times its mean density (docs/bsr.md, "The lattice sum"); 1 for pair kernels.
+template <class K>
+double lattice_factor(const K& k, double h) {
+  if constexpr (K::kind == KernelKind::density) {
+    double sum = k.weight(0.0);
+    for (int j = 1; j * h < k.capabilities().radius; ++j) sum += 2.0 * k.weight(j * h);
+    return h * sum;
+  } else {
+    (void)k;
+    (void)h;
+    return 1.0;
+  }
+}
+
+std::vector<double> every_other(std::span<const double> y, std::size_t offset) {
+  std::vector<double> v(y.size() / 2);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = y[2 * i + offset];
+  return v;
+}
+
+// The Lagrangian discretisation in the protocol's terms.
+template <class K>
+class LagrangianModel {
+ public:
+  LagrangianModel(const K& kernel, const BsrSettings& s, const Material& mat)
+      : col_(kernel, make_wall_kernel(mat, s.wall_overrides),
+             static_cast<std::size_t>(s.n_particles * s.nodes_per_particle),
+             mat.mass * s.n_particles, s.gravity),
+        wall_(make_wall_kernel(mat, s.wall_overrides)),
+        n_(col_.nodes()) {
+    const double h0 = mat.diameter / s.nodes_per_particle;
+    if constexpr (requires { kernel.max_node_mass(); }) {
+      if (!(col_.node_mass() < kernel.max_node_mass())) {
+        std::ostringstream msg;
+        msg << "bsr.nodes_per_particle = " << s.nodes_per_particle << ": a " << K::name
+            << " node of mass " << col_.node_mass()
+            << " kg is compressed by itself (m W(0) > rho_c:"
+            << " it repels every neighbour at any spacing); nodes must be lighter than "
+            << kernel.max_node_mass() << " kg, i.e. bsr.nodes_per_particle >= "
+            << static_cast<int>(std::floor(mat.mass / kernel.max_node_mass())) + 1
+            << " (or a larger kernel radius)";
+        throw InputError({msg.str()});
+      }
+    }
+    // Close packing: the spacing at which the lattice's smoothed density is rho_c, h = h0 L(h)
+    // (density kernels; h0 = d/n otherwise), so that the bulk starts pressureless and unstrained.
+    spacing_ = h0;
+    for (int it = 0; it < 100; ++it) spacing_ = h0 * lattice_factor(kernel, spacing_);
+  }
+
+  std::size_t size() const { return col_.size(); }
+  // Close-packed nodes at rest. Pair kernels: node i at (i + 1/2) d/n, the DEM column's material
+  // spread evenly over [0, N d] (one node per particle: the DEM's centres). Density kernels: the
+  // lowest node at the base's contact distance and the equilibrium spacing above it, so that no
+  // node starts inside the base's support, where it would be shot into the pressureless column
+  // end (measured: with the pair start, 1.27 N d after the relaxation at 2 nodes per particle,
+  // and crossing nodes from 3 per particle on).
+  std::vector<double> initial_state() const {
+    std::vector<double> y(size(), 0.0);
+    const double bottom = K::kind == KernelKind::density ? wall_.support() : 0.5 * spacing_;
+    for (std::size_t i = 0; i < n_; ++i) y[2 * i] = bottom + static_cast<double>(i) * spacing_;
+    return y;
+  }
+  void configure(CvodeOptions& opt, std::span<const double> y) const {
+    opt.upper_band = opt.lower_band = col_.band(y);
+  }
+  int rhs(BaseMotion b, std::span<const double> y, std::span<double> yd) const {
+    return col_.rhs(b, y, yd);
+  }
+  std::string last_failure() const { return col_.last_failure(); }
+  NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
+    return col_.energies(b, y);
+  }
+  double z_cm(std::span<const double> y) const { return mean(y, 0); }
+  double v_cm(std::span<const double> y) const { return mean(y, 1); }
+  bool on_base(BaseMotion b, std::span<const double> y) const {
+    return y[0] - b.position < wall_.support();
+  }
+  // Top node - bottom node + one close-packed spacing.
+  double height(std::span<const double> y) const { return y[2 * (n_ - 1)] - y[0] + spacing_; }
+  // Nothing to check: mass is conserved by construction, crossing nodes are refused by rhs().
+  std::string check(double, std::span<const double>) const { return {}; }
+  // Node positions, m, and velocities, m/s.
+  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
+  std::vector<double> velocity_profile(std::span<const double> y) const {
+    return every_other(y, 1);
+  }
+  void set_uniform_velocity(std::vector<double>& y, double v) const {
+    for (std::size_t i = 0; i < n_; ++i) y[2 * i + 1] = v;
+  }
+  double cell_width() const { return 0.0; }
+
+ private:
+  double mean(std::span<const double> y, std::size_t offset) const {
+    double a = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) a += y[2 * i + offset];
+    return a / static_cast<double>(n_);
+  }
+  LagrangianColumn<K> col_;
+  WallKernel wall_;
+  std::size_t n_;
+  double spacing_ = 0.0;
+};
+
+// The default height of the Eulerian grid: the column, plus 1.5 times the apex of a flight
+// launched at 2 v_peak (the launch speed measured in the DEM is 1.9-2 v_peak, docs/model.md),
+// plus the tap's stroke, plus 4 d.
+double automatic_grid_height(const BsrSettings& s, const Material& mat, const core::Waveform& tap) {
+  const double v = 2.0 * tap.peak_velocity();
+  return s.n_particles * mat.diameter + 1.5 * v * v / (2.0 * s.gravity) + tap.max_position() +
+         4.0 * mat.diameter;
+}
+
+// The Eulerian finite-volume discretisation in the protocol's terms.
+template <class K>
+class EulerianModel {
+ public:
+  EulerianModel(const K& kernel, const BsrSettings& s, const Material& mat,
+                const core::Waveform& tap)
+      : col_(kernel, make_wall_kernel(mat, s.wall_overrides), grid(s, mat, tap), s.gravity),
+        wall_(make_wall_kernel(mat, s.wall_overrides)),
+        mass_(mat.mass * s.n_particles),
+        rho_c_(onset_density(kernel, mat)),
+        length_(s.n_particles * mat.diameter) {
+    const double top = wall_.support() + length_ * lattice_factor(kernel, col_.cell_width());
+    if (top + tap.max_position() >= col_.height())
+      throw InputError({"bsr.grid_height_over_d: the grid (" + std::to_string(col_.height()) +
+                        " m) must be taller than the column and the tap's stroke (" +
+                        std::to_string(top + tap.max_position()) + " m)"});
+    fill_ = rho_c_ / lattice_factor(kernel, col_.cell_width());
+  }
+
+  std::size_t size() const { return col_.size(); }
+  // Cells filled at the density whose smoothed density is rho_c, over [h_c, h_c + N d L]: the
+  // same column as the Lagrangian nodes' (partly filled end cells hold the exact mass N m).
+  std::vector<double> initial_state() const {
+    std::vector<double> y(size(), 0.0);
+    const double dz = col_.cell_width(), bottom = wall_.support();
+    const double top = bottom + mass_ / fill_;
+    for (std::size_t k = 0; k < col_.cells(); ++k) {
+      const double a = std::max(static_cast<double>(k) * dz, bottom);
+      const double b = std::min(static_cast<double>(k + 1) * dz, top);
+      if (b > a) y[2 * k] = fill_ * (b - a) / dz;
+    }
+    return y;
+  }
+  // Per-component absolute tolerances well below the vacuum floor (eulerian.hpp), constraints
+  // rho >= 0 on every accepted step; the band is fixed by the kernel's reach.
+  void configure(CvodeOptions& opt, std::span<const double>) const {
+    const double floor = col_.grid().vacuum_density;
+    opt.atol_vector = col_.absolute_tolerances(1e-2 * floor, 1e-2 * floor * 1.0 /* m/s */);
+    opt.constraints = col_.constraints();
+    opt.upper_band = opt.lower_band = col_.band();
+  }
+  int rhs(BaseMotion b, std::span<const double> y, std::span<double> yd) const {
+    return col_.rhs(b, y, yd);
+  }
+  std::string last_failure() const { return col_.last_failure(); }
+  NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
+    return col_.energies(b, y);
+  }
+  double z_cm(std::span<const double> y) const { return col_.center_of_mass(y); }
+  double v_cm(std::span<const double> y) const { return col_.momentum(y) / col_.total_mass(y); }
+  bool on_base(BaseMotion b, std::span<const double> y) const {
+    return bottom(y) - b.position < wall_.support();
+  }
+  double height(std::span<const double> y) const { return top(y) - bottom(y); }
+  // Mass leaves only through the grid's top: refuse to go on once it has.
+  std::string check(double t, std::span<const double> y) const {
+    const double lost = 1.0 - col_.total_mass(y) / mass_;
+    if (std::abs(lost) <= 1e-10) return {};
+    std::ostringstream why;
+    why << "at t = " << t << " s a fraction " << lost
+        << " of the mass has left the Eulerian grid through its top (z = " << col_.height()
+        << " m); raise bsr.grid_height_over_d";
+    return why.str();
+  }
+  // Cell densities, kg/m, and (vacuum-safe) velocities, m/s.
+  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
+  std::vector<double> velocity_profile(std::span<const double> y) const {
+    std::vector<double> u(col_.cells());
+    for (std::size_t k = 0; k < u.size(); ++k) u[k] = col_.velocity(y, k);
+    return u;
+  }
+  void set_uniform_velocity(std::vector<double>& y, double v) const {
+    for (std::size_t k = 0; k < col_.cells(); ++k) y[2 * k + 1] = y[2 * k] * v;  // q = rho u
+  }
+  double cell_width() const { return col_.cell_width(); }
+
+ private:
+  static EulerianGrid grid(const BsrSettings& s, const Material& mat, const core::Waveform& tap) {
+    EulerianGrid g;
+    g.height = s.grid_height > 0 ? s.grid_height : automatic_grid_height(s, mat, tap);
+    const double dz = mat.diameter / s.nodes_per_particle;
+    g.cells = static_cast<std::size_t>(std::ceil(g.height / dz));
+    g.height = static_cast<double>(g.cells) * dz;  // dz exactly d / cells per particle
+    g.reconstruction = s.reconstruction;
+    g.vacuum_density = default_vacuum_density(mat);
+    return g;
+  }
+  // Where the material of the lowest (highest) occupied cell ends, packed against its neighbour
+  // at the neighbour's density (the interface reconstruction of eulerian.hpp, "The base").
+  double bottom(std::span<const double> y) const {
+    const double dz = col_.cell_width(), floor = 1e-3 * fill_;
+    for (std::size_t k = 0; k < col_.cells(); ++k) {
+      const double r = y[2 * k];
+      if (r <= floor) continue;
+      const double next = k + 1 < col_.cells() ? y[2 * k + 2] : 0.0;
+      return static_cast<double>(k + 1) * dz - dz * r / std::max(r, next);
+    }
+    return 0.0;
+  }
+  double top(std::span<const double> y) const {
+    const double dz = col_.cell_width(), floor = 1e-3 * fill_;
+    for (std::size_t k = col_.cells(); k-- > 0;) {
+      const double r = y[2 * k];
+      if (r <= floor) continue;
+      const double below = k > 0 ? y[2 * k - 2] : 0.0;
+      return static_cast<double>(k) * dz + dz * r / std::max(r, below);
+    }
+    return 0.0;
+  }
+  EulerianColumn<K> col_;
+  WallKernel wall_;
+  double mass_, rho_c_, length_, fill_ = 0.0;
+};
+
+void add(CvodeStats& total, const CvodeStats& st) {
+  total.steps += st.steps;
+  total.rhs_evals += st.rhs_evals;
+  total.jac_evals += st.jac_evals;
+  total.nonlinear_iters += st.nonlinear_iters;
+  total.linear_iters += st.linear_iters;
+  total.error_test_fails += st.error_test_fails;
+}
+
+// The protocol (run.hpp), written once over a discretisation model.
+template <class Model>
+BsrResult run_model(const Model& model, const BsrSettings& s, const Material& mat,
+                    const core::Waveform& tap) {
   const double total_mass = mat.mass * s.n_particles;
-  const double h = mat.diameter / s.nodes_per_particle;  // node spacing at close packing
-  LagrangianColumn<K> col(kernel, make_wall_kernel(mat, s.wall_overrides), n, total_mass,
-                          s.gravity);
   BsrResult r;
-
-  // Start: close-packed nodes at rest, the lowest half a spacing above the base.
-  std::vector<double> y(2 * n, 0.0);
-  for (std::size_t i = 0; i < n; ++i) y[2 * i] = (static_cast<double>(i) + 0.5) * h;
-
+  r.cell_width = model.cell_width();
+  std::vector<double> y = model.initial_state();
+  const std::size_t n = y.size();
   CvodeOptions opt = s.cvode;
-  opt.upper_band = opt.lower_band = col.band(y);
+  model.configure(opt, y);
 
   // Relaxation under gravity with an extra damping -c u (relaxation only), c about the frequency of
   // the column's slowest wave so that it settles in a few periods.
@@ -35,48 +279,62 @@ BsrResult run_with(const K& kernel, const BsrSettings& s, const Material& mat,
           ? s.relax_damping
           : std::numbers::pi / (2.0 * s.n_particles * mat.contact_time * std::sqrt(2.0));
   BaseMotion rest_base{};
+  auto fail = [](const std::string& phase, const SolverError& e) -> SolverError {
+    return SolverError("bsr " + phase + ": " + e.what(), e.flag());
+  };
   {
+    Cvode* self = nullptr;
     Cvode cv(
-        2 * n,
+        n,
         [&](double, std::span<const double> yy, std::span<double> yd) {
-          const int rc = col.rhs(rest_base, yy, yd);
-          for (std::size_t i = 0; i < n; ++i) yd[2 * i + 1] -= c_relax * yy[2 * i + 1];
-          return rc;
+          const int rc = model.rhs(rest_base, yy, yd);
+          if (rc) {
+            if (self) self->set_rhs_failure_reason(model.last_failure());
+            return rc;
+          }
+          for (std::size_t i = 1; i < n; i += 2) yd[i] -= c_relax * yy[i];
+          return 0;
         },
         opt);
+    self = &cv;
     cv.initialize(0.0, y);
     const double tol = s.relax_kinetic_tol * total_mass * s.gravity * mat.diameter;
-    for (double t = 0.0; t < s.relax_time;) {
-      t = cv.advance(std::min(s.relax_time, t + 50 * mat.contact_time), y);
-      if (col.energies(rest_base, y).kinetic < tol) break;
+    try {
+      for (double t = 0.0; t < s.relax_time;) {
+        t = cv.advance(std::min(s.relax_time, t + 50 * mat.contact_time), y);
+        if (const std::string why = model.check(t, y); !why.empty())
+          throw SimulationError("bsr relaxation: " + why);
+        if (model.energies(rest_base, y).kinetic < tol) break;
+      }
+    } catch (const SolverError& e) {
+      throw fail("relaxation", e);
     }
     r.relax_stats = cv.stats();
   }
-  for (std::size_t i = 0; i < n; ++i) y[2 * i + 1] = 0.0;
-  const NodeEnergies rest = col.energies(rest_base, y);
+  for (std::size_t i = 1; i < n; i += 2) y[i] = 0.0;
+  const NodeEnergies rest = model.energies(rest_base, y);
   r.rest_energy = rest.total();
-  r.relaxed_height = y[2 * (n - 1)] - y[0] + h;
-  for (std::size_t i = 0; i < n; ++i) r.rest_z.push_back(y[2 * i]);
+  r.relaxed_height = model.height(y);
+  r.rest_z = model.profile(y);
 
   // The tap.
   r.v_peak = tap.peak_velocity();
   r.e0 = 0.5 * total_mass * r.v_peak * r.v_peak;
   const double threshold = s.rest_threshold * r.e0;
-  if (tap.initial_bed_velocity() != 0.0)
-    for (std::size_t i = 0; i < n; ++i) y[2 * i + 1] = tap.initial_bed_velocity();
+  if (tap.initial_bed_velocity() != 0.0) model.set_uniform_velocity(y, tap.initial_bed_velocity());
   auto base_at = [&](double t) {
     if (t > tap.end_time()) return BaseMotion{tap.position(tap.end_time() + 1.0), 0.0};
     return BaseMotion{tap.position(t), tap.velocity(t)};
   };
-  opt.upper_band = opt.lower_band = col.band(y);
-  const double contact = make_wall_kernel(mat, s.wall_overrides).support();
-  auto base_contact = [&](BaseMotion b, const std::vector<double>& yy) {
-    return yy[0] - b.position < contact;
-  };
+  model.configure(opt, y);
   double t = 0.0, next_sample = 0.0;
   bool armed = false, on_base = true, launched = false, first = true;
   // Two segments: the tap (the base moves) and after it (the base rests); CVODE restarts at the
-  // end of the tap, where the base's velocity jumps.
+  // end of the tap, where the base's velocity jumps. Each step is limited to a fixed horizon
+  // ahead, not to the segment's end: CVODE's first step depends on the first stop time, and with
+  // the segment's end there the result of a run depended on protocol.max_time
+  // (docs/performance.md).
+  constexpr double step_horizon = 0.25;  // s
   const double t_end = tap.end_time();
   std::vector<double> segments;
   if (t_end > 0.0) segments.push_back(t_end);
@@ -85,27 +343,29 @@ BsrResult run_with(const K& kernel, const BsrSettings& s, const Material& mat,
     if (r.at_rest) break;
     Cvode* self = nullptr;
     Cvode cv(
-        2 * n,
+        n,
         [&](double tt, std::span<const double> yy, std::span<double> yd) {
-          const int rc = col.rhs(base_at(tt), yy, yd);
-          if (rc && self) self->set_rhs_failure_reason(col.last_failure());
+          const int rc = model.rhs(base_at(tt), yy, yd);
+          if (rc && self) self->set_rhs_failure_reason(model.last_failure());
           return rc;
         },
         opt);
     self = &cv;
     cv.initialize(t, y);
     while (t < seg_end) {
-      if (!first) t = cv.step(seg_end, y);
+      try {
+        if (!first) t = cv.step(std::min(seg_end, t + step_horizon), y);
+      } catch (const SolverError& e) {
+        throw fail(t <= t_end ? "tap" : "decay after the tap", e);
+      }
+      if (const std::string why = model.check(t, y); !why.empty())
+        throw SimulationError("bsr: " + why);
       const BaseMotion b = base_at(t);
-      const NodeEnergies en = col.energies(b, y);
+      const NodeEnergies en = model.energies(b, y);
       const double e = en.total() - r.rest_energy;
       first = false;
-      double zc = 0, vc = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        zc += y[2 * i] / static_cast<double>(n);
-        vc += y[2 * i + 1] / static_cast<double>(n);
-      }
-      const bool contact_now = base_contact(b, y);
+      const double zc = model.z_cm(y), vc = model.v_cm(y);
+      const bool contact_now = model.on_base(b, y);
       if (on_base && !contact_now && (t <= t_end || !launched)) {
         r.launch_velocity = vc;
         launched = true;
@@ -115,6 +375,10 @@ BsrResult run_with(const K& kernel, const BsrSettings& s, const Material& mat,
       if (s.sample_interval > 0 && t >= next_sample) {
         r.series.push_back({t, e, en.kinetic - rest.kinetic, en.gravitational - rest.gravitational,
                             en.interaction - rest.interaction, en.wall - rest.wall, zc, vc});
+        if (s.profiles) {
+          r.profile_time.push_back(t);
+          r.profiles.push_back(model.profile(y));
+        }
         while (next_sample <= t) next_sample += s.sample_interval;
       }
       if (e > threshold) armed = true;
@@ -124,19 +388,11 @@ BsrResult run_with(const K& kernel, const BsrSettings& s, const Material& mat,
         break;
       }
     }
-    const CvodeStats st = cv.stats();
-    r.tap_stats.steps += st.steps;
-    r.tap_stats.rhs_evals += st.rhs_evals;
-    r.tap_stats.jac_evals += st.jac_evals;
-    r.tap_stats.nonlinear_iters += st.nonlinear_iters;
-    r.tap_stats.linear_iters += st.linear_iters;
-    r.tap_stats.error_test_fails += st.error_test_fails;
+    add(r.tap_stats, cv.stats());
   }
   r.final_time = t;
-  for (std::size_t i = 0; i < n; ++i) {
-    r.final_z.push_back(y[2 * i]);
-    r.final_u.push_back(y[2 * i + 1]);
-  }
+  r.final_z = model.profile(y);
+  r.final_u = model.velocity_profile(y);
   return r;
 }
 
@@ -144,7 +400,25 @@ BsrResult run_with(const K& kernel, const BsrSettings& s, const Material& mat,
 
 BsrResult run_bsr(const BsrSettings& s, const Material& material, const core::Waveform& tap) {
   const AnyKernel k = make_kernel(s.kernel, material, s.kernel_overrides);
-  return std::visit([&](const auto& kernel) { return run_with(kernel, s, material, tap); }, k);
+  return std::visit(
+      [&](const auto& kernel) {
+        using K = std::decay_t<decltype(kernel)>;
+        if (s.discretisation == Discretisation::eulerian)
+          return run_model(EulerianModel<K>(kernel, s, material, tap), s, material, tap);
+        return run_model(LagrangianModel<K>(kernel, s, material), s, material, tap);
+      },
+      k);
+}
+
+Discretisation parse_discretisation(std::string_view name) {
+  if (name == "lagrangian") return Discretisation::lagrangian;
+  if (name == "eulerian") return Discretisation::eulerian;
+  throw std::invalid_argument("unknown discretisation '" + std::string(name) +
+                              "' (allowed: lagrangian, eulerian)");
+}
+
+std::string to_string(Discretisation d) {
+  return d == Discretisation::eulerian ? "eulerian" : "lagrangian";
 }
 
 }  // namespace tapdecay::bsr

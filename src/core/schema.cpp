@@ -96,10 +96,22 @@ std::vector<KeySpec> make_schema() {
       // defaults (docs/bsr.md).
       choice("bsr.kernel", "pure_bsr", {"pure_bsr", "density_aware", "smooth"},
              "Interaction kernel Theta of Eq. 16 (docs/bsr.md)."),
-      choice("bsr.discretisation", "lagrangian", {"lagrangian"},
-             "Lagrangian mass-coordinate nodes (the Eulerian grid comes with issue #3)."),
+      choice("bsr.discretisation", "lagrangian", {"lagrangian", "eulerian"},
+             "Lagrangian mass-coordinate nodes or the Eulerian finite-volume grid (docs/bsr.md)."),
+      text(
+          "bsr.kernel_parameters", "",
+          "Kernel parameters overriding the defaults derived from the contact keys, as "
+          "\"name = value, ...\" (each kernel's parameter names: docs/bsr.md)."),
+      text("bsr.wall_parameters", "",
+           "Base (wall kernel) parameters as \"name = value, ...\": stiffness, damping, "
+           "contact_distance, mass."),
       integer("bsr.nodes_per_particle", 1, 1, 1000,
-              "Nodes per particle length; 1 with pure_bsr is the DEM's equation of motion."),
+              "Lagrangian nodes (or Eulerian cells) per particle length; 1 node with pure_bsr is "
+              "the DEM's equation of motion."),
+      choice("bsr.reconstruction", "muscl", {"first_order", "muscl"},
+             "Eulerian grid: piecewise-constant cells or minmod-limited linear reconstruction."),
+      real("bsr.grid_height_over_d", 0.0, 0.0, 1e6, false, false, "d",
+           "Eulerian grid height; 0: the column plus 1.5 times the apex of a launch at 2 v_peak."),
       choice(
           "bsr.method", "bdf_band", {"bdf_band", "bdf_gmres", "adams"},
           "CVODE method: BDF with a banded Jacobian, BDF with GMRES and a band preconditioner, or "

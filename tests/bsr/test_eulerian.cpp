@@ -241,7 +241,9 @@ void expect_positive_conservative_landing(const K& kernel, const Material& m, do
   double worst_mass = 0.0, lowest = 0.0, z_min = 1e300, outflow = 0.0, spread = 0.0;
   double landed = 0.0;
   bool finite = true;
-  const Tolerances tol{1e-6, 1e-12 * density, 1e-12 * density};
+  // atol_rho 1e-13 rho: CVODE's projections onto rho >= 0 change the mass by ~atol_rho dz each (at
+  // 1e-12 rho the default density_aware landing drifted by 1.07e-12).
+  const Tolerances tol{1e-6, 1e-13 * density, 1e-12 * density};
   const CvodeStats st = integrate(
       col, {}, y, linspace_outputs(0.05, 50), tol, [&](double, const std::vector<double>& yy) {
         worst_mass = std::max(worst_mass, std::abs(col.total_mass(yy) / mass - 1.0));
@@ -275,18 +277,18 @@ TEST(BsrEulerian, LandingSlabStaysPositiveAndConservesMass) {
   const Material m = steel(0.9);
   const double rho_c = close_packing_density(m);
   // density_aware (defaults): dust below close packing piles up on the base into a compressed
-  // column. First order only: its viscosity switches on at rho_bar = rho_c, a jump in the
-  // right-hand side, and MUSCL's step count then varies erratically with the tolerances (measured:
+  // column. First order only for the default kernel (with the former viscosity gate at rho_c, a
+  // jump in the right-hand side, MUSCL's step count varied erratically with the tolerances:
   // 3.3e4 steps, 1.6 s, at atol = 1e-12 rho (1 + 1e-7), 8.1e5 steps, 99 s, at atol = 1e-12 rho).
   const DensityAware da(DensityAware::Parameters::from_material(m));
   expect_positive_conservative_landing(da, m, 0.8 * rho_c, Reconstruction::first_order,
                                        "density_aware");
-  // The same with the viscosity everywhere (viscosity_onset = 0: a continuous right-hand side).
-  DensityAware::Parameters smooth_onset = DensityAware::Parameters::from_material(m);
-  smooth_onset.viscosity_onset = 0.0;
+  // The same with the viscosity everywhere (viscosity_exponent = 0: a continuous right-hand side).
+  DensityAware::Parameters everywhere = DensityAware::Parameters::from_material(m);
+  everywhere.viscosity_exponent = 0.0;
   for (Reconstruction rec : {Reconstruction::first_order, Reconstruction::muscl}) {
-    expect_positive_conservative_landing(DensityAware(smooth_onset), m, 0.8 * rho_c, rec,
-                                         "density_aware(onset 0)");
+    expect_positive_conservative_landing(DensityAware(everywhere), m, 0.8 * rho_c, rec,
+                                         "density_aware(mu everywhere)");
     // pure_bsr: a dilute gas (sound speed 0.2 m/s) that lands and spreads up.
     expect_positive_conservative_landing(PureBsr(PureBsr::Parameters::from_material(m)), m,
                                          1e-7 * rho_c, rec, "pure_bsr");
@@ -402,7 +404,7 @@ struct ColumnState {
 
 TEST(BsrEulerian, AgreesWithTheLagrangianDiscretisationOnARelaxedColumn) {
   // N = 5 particle lengths of density_aware with the modulus K/100 (as for the measurements in
-  // docs/bsr.md; bulk strain M g/K = 1e-4) and the viscosity everywhere (viscosity_onset = 0: a
+  // docs/bsr.md; bulk strain M g/K = 1e-4) and the viscosity everywhere (viscosity_exponent = 0: a
   // continuous right-hand side), from rest at close packing on [h_c, h_c + N d] (each grid's own
   // lattice sum: rho_bar = rho_c in the bulk), relaxed under gravity for 0.2 s with an extra
   // damping -c u, c = 20/s. Both discretisations, refined: the centre of mass and the potential
@@ -415,7 +417,7 @@ TEST(BsrEulerian, AgreesWithTheLagrangianDiscretisationOnARelaxedColumn) {
   const double t_end = 0.2, mass = particles * m.mass, hc = 0.5 * d;
   DensityAware::Parameters p = DensityAware::Parameters::from_material(m);
   p.modulus *= 0.01;
-  p.viscosity_onset = 0.0;
+  p.viscosity_exponent = 0.0;
   const DensityAware da(p);
   const double r = p.radius;
   const WallKernel wall = make_wall_kernel(m);

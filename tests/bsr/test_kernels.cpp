@@ -218,7 +218,7 @@ void expect_antisymmetric(const K& k) {
 TEST(Kernels, NewtonsThirdLaw) {
   expect_antisymmetric(make<PureBsr>(steel()));
   expect_antisymmetric(make<DensityAware>(steel()));
-  expect_antisymmetric(make<DensityAware>(steel(), {{"viscosity_onset", 0.0}}));
+  expect_antisymmetric(make<DensityAware>(steel(), {{"viscosity_exponent", 0.0}}));
   expect_antisymmetric(make<Smooth>(steel()));
 }
 
@@ -253,7 +253,7 @@ TEST(Kernels, ViscousPartsOnlyDissipate) {
   expect_only_dissipates(make<PureBsr>(steel()), 0.3 * kD, 1.0);
   expect_only_dissipates(make<Smooth>(steel()), 0.3 * kD, 1.0);
   expect_only_dissipates(make<DensityAware>(steel()), 0.3 * kD, 1.3);
-  expect_only_dissipates(make<DensityAware>(steel(), {{"viscosity_onset", 0.0}}), 0.3 * kD, 0.5);
+  expect_only_dissipates(make<DensityAware>(steel(), {{"viscosity_exponent", 0.0}}), 0.3 * kD, 0.5);
   const WallKernel wall = make_wall_kernel(steel());
   for (double w : {-3.0, -0.1, 0.0, 0.2, 5.0}) EXPECT_LE(w * wall.theta_viscous(0.1 * kD, w), 0.0);
 }
@@ -531,6 +531,32 @@ TEST(Kernels, RegistryOverridesAndErrors) {
     }
   }
   EXPECT_EQ(wall_parameters(mat).size(), 4u);
+}
+
+}  // namespace
+}  // namespace tapdecay::bsr
+
+namespace tapdecay::bsr {
+namespace {
+
+TEST(Kernels, ParseOverridesFromTheCaseText) {
+  EXPECT_TRUE(parse_overrides("", "bsr.kernel_parameters").empty());
+  EXPECT_TRUE(parse_overrides("  ", "bsr.kernel_parameters").empty());
+  const KernelOverrides o =
+      parse_overrides(" viscosity_exponent = 0, modulus=1.5e3 ,radius= 0.0075", "k");
+  ASSERT_EQ(o.size(), 3u);
+  EXPECT_EQ(o.at("viscosity_exponent"), 0.0);
+  EXPECT_EQ(o.at("modulus"), 1.5e3);
+  EXPECT_EQ(o.at("radius"), 0.0075);
+  for (const char* bad : {"modulus", "modulus = ", "= 3", "modulus = 1e3x", "modulus = nan",
+                          "modulus = 1, modulus = 2", "modulus = inf"}) {
+    try {
+      parse_overrides(bad, "bsr.kernel_parameters");
+      ADD_FAILURE() << "no throw for '" << bad << "'";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("bsr.kernel_parameters"), std::string::npos) << bad;
+    }
+  }
 }
 
 }  // namespace

@@ -44,7 +44,7 @@
 // exact) and gravity and the base. Without this, a sub-floor cell inside the base's support (A ~
 // 1e8 m/s^2) accumulates momentum that its vanishing velocity never carries away (measured: q/rho
 // = 2.5e4 m/s in such a cell), and the viscous part of density_aware
-// (mu/(rho_bar_k rho_bar_l)) overflows next to vacuum when viscosity_onset = 0. Mass below the
+// (mu/(rho_bar_k rho_bar_l)) overflows next to vacuum when viscosity_exponent = 0. Mass below the
 // floor thus is inert and moves only as it is carried in and out. rho_vac is a parameter: 1e-12
 // of close packing (default_vacuum_density). CVODE's absolute tolerance on rho must be well below
 // it (1e-2 rho_vac or less; atol on q below rho_vac times a velocity scale): a cell just above the

@@ -34,6 +34,12 @@ std::string_view kernel_summary(std::string_view name);
 WallKernel make_wall_kernel(const Material& material, const KernelOverrides& overrides = {});
 std::vector<ParameterInfo> wall_parameters(const Material& material);
 
+// Parses "name = value, name = value" (whitespace free; an empty text gives no overrides) as
+// written in the case keys bsr.kernel_parameters and bsr.wall_parameters. Names are checked by
+// make_kernel / make_wall_kernel; a malformed entry, a repeated name or a value that is not a
+// finite number throws InputError naming `key`.
+KernelOverrides parse_overrides(std::string_view text, std::string_view key);
+
 inline std::string_view kernel_name(const AnyKernel& k) {
   return std::visit([](const auto& x) { return std::decay_t<decltype(x)>::name; }, k);
 }

@@ -12,17 +12,27 @@
 #include <vector>
 
 #include "tapdecay/bsr/cvode.hpp"
+#include "tapdecay/bsr/eulerian.hpp"
 #include "tapdecay/bsr/kernel.hpp"
 #include "tapdecay/core/tap.hpp"
 
 namespace tapdecay::bsr {
 
+// The two discretisations of the same equations (docs/bsr.md).
+enum class Discretisation { lagrangian, eulerian };
+// "lagrangian", "eulerian"; anything else throws std::invalid_argument.
+Discretisation parse_discretisation(std::string_view name);
+std::string to_string(Discretisation d);
+
 struct BsrSettings {
   std::string kernel = "density_aware";
+  Discretisation discretisation = Discretisation::lagrangian;
   KernelOverrides kernel_overrides;
   KernelOverrides wall_overrides;
   int n_particles = 10;
-  int nodes_per_particle = 1;
+  int nodes_per_particle = 1;  // Lagrangian nodes, or Eulerian cells, per particle length d
+  Reconstruction reconstruction = Reconstruction::muscl;  // Eulerian only
+  double grid_height = 0.0;  // m, Eulerian only; 0: column + 1.5 x the apex of a 2 v_peak launch
   double gravity = 9.81;
   CvodeOptions cvode;                // band widths are set from the kernel's support
   double relax_time = 0.05;          // s, relaxation under gravity with extra damping
@@ -31,6 +41,7 @@ struct BsrSettings {
   double rest_threshold = 1e-5;
   double max_time = 100.0;
   double sample_interval = 1e-3;  // s; 0: none
+  bool profiles = false;          // store the node positions / cell densities at each sample
 };
 
 struct BsrSample {
@@ -47,6 +58,13 @@ struct BsrResult {
   double final_time = 0;
   CvodeStats relax_stats, tap_stats;
   std::vector<BsrSample> series;
+  // With BsrSettings::profiles: at each sample time, the node positions (m, Lagrangian) or the
+  // cell densities (kg/m, Eulerian, cell k centred at (k + 1/2) dz).
+  std::vector<double> profile_time;
+  std::vector<std::vector<double>> profiles;
+  double cell_width = 0.0;  // m, Eulerian
+  // Relaxed and final state: node positions (Lagrangian) or cell densities (Eulerian); final
+  // velocities.
   std::vector<double> rest_z, final_z, final_u;
 };
 

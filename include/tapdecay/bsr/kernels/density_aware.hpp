@@ -5,7 +5,7 @@
 //           + (mu(rb_z) + mu(rb_eta)) / (rb_z rb_eta) * (W'(s)/s) * w          (Morris et al. 1997)
 //   P(rho) = K (rho/rho_c - 1) for rho > rho_c, else 0;   K = k_n d (chain of springs)
 //   e(rho) = integral_{rho_c}^{rho} P/r^2 dr = (K/rho_c) [ln(rho/rho_c) + rho_c/rho - 1]
-//   mu(rho) = mu for rho > onset * rho_c, else 0;         mu = zeta_n d (chain of dashpots)
+//   mu(rho) = mu min(1, rho/rho_c)^p (p = 2);         mu = zeta_n d (chain of dashpots)
 //   W(s) = 5/(4 r) (1 - q)^3 (1 + 3 q), q = |s|/r < 1   (1D Wendland C2, integral 1)
 // rb = rho_bar, the W-smoothed density. E_pot = sum_i m_i e(rho_bar_i); the conservative force is
 // exactly -(1/m_i) dE_pot/dz_i, the viscous part only dissipates. Long-wave limit:
@@ -40,12 +40,18 @@ class DensityAware {
     double modulus = 0.0;                // K, N (1D: force)
     double viscosity = 0.0;              // mu, N s
     double radius = 0.0;                 // r, support of W, m
-    double viscosity_onset = 1.0;        // viscosity acts where rho_bar > onset * rho_c
+    // mu(rho) = mu min(1, rho/rho_c)^p, p = viscosity_exponent. Continuous: a gate at rho_c
+    // (mu only above it, the first version) made the right-hand side discontinuous and tau_r
+    // unreproducible (12-16 % spread under 1e-9 perturbations at N = 20, against 4e-6 with the
+    // viscosity everywhere; docs/performance.md). p = 2 keeps mu/rho^2, hence the kinematic
+    // viscosity of a dilute gas, bounded (p = 0, mu everywhere, makes the Eulerian grid stiff
+    // without bound next to vacuum), and a dilute gas nearly lossless, as free-flying particles.
+    double viscosity_exponent = 2.0;
 
     static Parameters from_material(const Material& m) {
       const NormalContact c = pair_contact(m);
       return {bsr::close_packing_density(m), c.stiffness * m.diameter, c.damping * m.diameter,
-              default_radius_over_d * m.diameter, 1.0};
+              default_radius_over_d * m.diameter, 2.0};
     }
     static constexpr std::array<ParameterField<Parameters>, 5> fields() {
       return {{{"close_packing_density", &Parameters::close_packing_density, "kg/m",
@@ -53,8 +59,8 @@ class DensityAware {
                {"modulus", &Parameters::modulus, "N", "K, P = K (rho/rho_c - 1); default: k_n d"},
                {"viscosity", &Parameters::viscosity, "N s", "mu; default: zeta_n d"},
                {"radius", &Parameters::radius, "m", "r, support of the weight W; default: d"},
-               {"viscosity_onset", &Parameters::viscosity_onset, "",
-                "the viscosity acts where rho_bar > this * rho_c; 0: everywhere; default: 1"}}};
+               {"viscosity_exponent", &Parameters::viscosity_exponent, "",
+                "p in mu(rho) = mu min(1, rho/rho_c)^p; 0: mu everywhere; default: 2"}}};
     }
     std::vector<std::string> problems() const {
       std::vector<std::string> p;
@@ -62,7 +68,7 @@ class DensityAware {
       check_positive(p, "modulus", modulus);
       check_positive(p, "viscosity", viscosity, true);
       check_positive(p, "radius", radius);
-      check_positive(p, "viscosity_onset", viscosity_onset, true);
+      check_positive(p, "viscosity_exponent", viscosity_exponent, true);
       return p;
     }
   };
@@ -124,7 +130,11 @@ class DensityAware {
     return p_.modulus / p_.close_packing_density * bracket;
   }
   double viscosity(double rho) const {
-    return rho > p_.viscosity_onset * p_.close_packing_density ? p_.viscosity : 0.0;
+    if (!(rho > 0.0)) return 0.0;
+    if (rho >= p_.close_packing_density || p_.viscosity_exponent == 0.0) return p_.viscosity;
+    const double x = rho / p_.close_packing_density;
+    return p_.viscosity *
+           (p_.viscosity_exponent == 2.0 ? x * x : std::pow(x, p_.viscosity_exponent));
   }
 
   double theta_conservative(double s, double rho_z, double rho_eta) const {
