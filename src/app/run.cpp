@@ -3,10 +3,12 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
 
+#include "tapdecay/bridge/record.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/error.hpp"
@@ -327,6 +329,7 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
 }  // namespace
 
 std::vector<std::string> validate_case(const core::Case& c) {
+  bridge::cg_settings(c);  // bridge (issue #5): throws InputError if [coarse_grain] cannot work
   if (c.string("scene.engine") == "bsr") {
     bsr::make_kernel(c.string("bsr.kernel"), bsr_material(c));  // throws InputError if invalid
     return {};
@@ -345,8 +348,18 @@ RunRecord run_case(const core::Case& c, const RunOptions& options) {
   } else {
     write_run_file(options.file, c, [&](io::File& f) {
       SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress);
-      const dem::TapResult r = dem::run_dem(p, &writer);
+      // --- bridge (issue #5): /coarse_grain when the case asks. The recorder needs z and v in
+      // every sample, so the engine hands them out; /trajectories stays as the case says.
+      const bridge::CgSettings cgs = bridge::cg_settings(c);
+      dem::DemParameters pr = p;
+      pr.protocol.trajectories = p.protocol.trajectories || cgs.enabled;
+      const auto cg_tap = core::make_waveform(p.waveform, p.frequency, p.amplitude);
+      std::optional<bridge::CgRecorder> cg;
+      if (cgs.enabled) cg.emplace(cgs, p.mass, *cg_tap, &writer);
+      const dem::TapResult r = dem::run_dem(pr, cg ? &*cg : static_cast<dem::Observer*>(&writer));
       writer.finish();
+      if (cg) cg->finish(f);
+      // --- end bridge
       rec = make_record(c, p, r);
       rec.wall_time_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

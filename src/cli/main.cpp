@@ -4,6 +4,7 @@
 //   tapdecay theory [CASE.toml] [--n LIST]            the paper's predictions for a case
 //   tapdecay check CASE.toml                          validate and print the resolved case
 //   tapdecay schema [--markdown]                      every case key with its range and default
+//   tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored trajectories
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "tapdecay/app/progress.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/app/sweep.hpp"
+#include "tapdecay/bridge/record.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/theory/theory.hpp"
@@ -156,6 +158,23 @@ int cmd_schema(bool markdown) {
   return kExitOk;
 }
 
+// --- bridge (issue #5): `tapdecay cg`
+int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::string>& sets) {
+  if (out.empty()) {
+    std::filesystem::path p(run_file);
+    p.replace_extension(".cg.h5");
+    out = p.string();
+  }
+  const auto s = bridge::coarse_grain_run_file(run_file, out, sets);
+  std::size_t cells = s.edges.empty() ? 0 : s.edges.size() - 1;
+  std::printf("coarse-grained %zu snapshots on %zu cells of %.4g m (%s kernel, w = %.4g m)\n",
+              s.time.size(), cells, s.settings.spacing,
+              std::string(bridge::kernel_shape_name(s.settings.kernel)).c_str(), s.settings.width);
+  std::printf("wrote %s\n", out.c_str());
+  return kExitOk;
+}
+// --- end bridge
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -201,6 +220,16 @@ int main(int argc, char** argv) {
       app.add_subcommand("schema", "List every case key with its type, default and range");
   schema->add_flag("--markdown", markdown, "As a Markdown table (docs/cases.md)");
 
+  // --- bridge (issue #5)
+  std::string cg_out;
+  auto* cg = app.add_subcommand(
+      "cg", "Coarse-grain the trajectories of a DEM run file into fields (docs/bridge.md)");
+  cg->add_option("runfile", file, "Run file (HDF5) with /trajectories")->required();
+  cg->add_option("-o,--output", cg_out, "Output file (default: RUNFILE with .cg.h5)");
+  cg->add_option("--set", sets,
+                 "Override a case key of the run, e.g. coarse_grain.width_over_d=1 (repeatable)");
+  // --- end bridge
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -219,6 +248,7 @@ int main(int argc, char** argv) {
       return tapdecay::kExitOk;
     }
     if (*schema) return cmd_schema(markdown);
+    if (*cg) return cmd_cg(file, cg_out, sets);  // bridge (issue #5)
   } catch (const tapdecay::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.c_str());
     return tapdecay::kExitBadInput;

@@ -117,6 +117,26 @@ std::vector<KeySpec> make_schema() {
       boolean("output.write_file", true,
               "Write the HDF5 run file (sweeps always write one per run)."),
 
+      // The bridge (issue #5, docs/bridge.md): coarse-grained profiles of a DEM run, stored as
+      // /coarse_grain in its run file; `tapdecay cg` reads the same keys.
+      boolean("coarse_grain.enabled", false,
+              "Store coarse-grained profiles rho, j, V, sigma_k, T(z, t) in the run file (DEM; "
+              "docs/bridge.md)."),
+      choice("coarse_grain.kernel", "gaussian", {"gaussian", "lucy"},
+             "Kernel: Gaussian cut off at 3w (normalised over its support) or Lucy."),
+      real("coarse_grain.width_over_d", 0.5, 0.0, 100.0, true, false, "",
+           "w/d, the kernel width (the per-axis standard deviation; docs/bridge.md)."),
+      real("coarse_grain.spacing_over_d", 0.25, 0.0, 100.0, true, false, "",
+           "Cell width of the profiles over d; cells are multiples of it from z = 0."),
+      real("coarse_grain.interval", 0.0, 0.0, 1e6, false, false, "s",
+           "Time between snapshots (the first sample at or after each multiple); 0: every "
+           "sample."),
+      real("coarse_grain.time_width", 0.0, 0.0, 1e6, false, false, "s",
+           "tau of the Gaussian time smoothing over the snapshots; 0: none."),
+      choice("coarse_grain.boundary", "mirror_base", {"mirror_base", "none"},
+             "mirror_base: image particles below the base, fields zero under it (mass and "
+             "momentum integrate to the totals); none: the kernel spills below the base."),
+
       integer("sweep.ensemble", 1, 1, 1000,
               "Runs per sweep point, member k with tap.amplitude_relative_shift = k * "
               "sweep.perturbation."),

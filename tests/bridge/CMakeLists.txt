@@ -1,2 +1,7 @@
 # Bridge tests: coarse-graining against independent references (issue #5).
 tapdecay_test(bridge_cg_test SOURCES test_coarse_grain.cpp LIBS tapdecay_bridge LABEL unit TIMEOUT 120)
+
+# The CG time series of a DEM run file and `tapdecay cg` (run as a subprocess).
+tapdecay_test(bridge_run_test SOURCES test_cg_run.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
+target_compile_definitions(bridge_run_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(bridge_run_test tapdecay)
