@@ -4,3 +4,9 @@ add_test(NAME postprocess.unittest
   COMMAND /usr/bin/python3 -m unittest -v test_postprocess
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(postprocess.unittest PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
+
+# The bridge's space-time plot (issue #5).
+add_test(NAME postprocess.plot_cg
+  COMMAND /usr/bin/python3 -m unittest -v test_plot_cg
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(postprocess.plot_cg PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
