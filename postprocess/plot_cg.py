@@ -8,11 +8,18 @@ z = 0, with the base position z_b(t). Bottom panel (``--field``): the granular t
 (default), the velocity V(z, t) or the kinetic stress; empty cells (rho below the floor) are
 blank. A line on stdout reports the largest relative deviation of the integrated mass from N m.
 
+If the file holds /continuum (``tapdecay cg RUNFILE --continuum KERNEL --from T``), a second
+figure FILE_continuum.png sets the continuum started from the coarse-grained state beside the DEM:
+rho(z, t) of both, the centre of mass and the kinetic energy of both, and the L1 distance of the
+density profiles.
+
 Sample runs:
     build/src/cli/tapdecay run cases/quickstart.toml --set coarse_grain.enabled=true
     postprocess/plot_cg.py runs/quickstart.h5 -o runs/quickstart_cg.png
     build/src/cli/tapdecay cg runs/run.h5 --set coarse_grain.width_over_d=1
     postprocess/plot_cg.py runs/run.cg.h5 --field velocity --tmax 0.5
+    build/src/cli/tapdecay cg runs/run.h5 --continuum density_aware --from 0.05 --until 1
+    postprocess/plot_cg.py runs/run.cg.h5
 """
 
 import argparse
@@ -59,6 +66,71 @@ def read_coarse_grain(path):
             raise tdio.TdioError(
                 f"{path}: /coarse_grain/{k} has shape {out[k].shape}, expected {(nt, nz)}")
     return out
+
+
+CONTINUUM_KEYS = ("time", "dem_z_cm", "bsr_z_cm", "dem_kinetic", "bsr_kinetic", "bsr_mass",
+                  "density_l1", "bsr_density", "z_edges")
+
+
+def read_continuum(path):
+    """/continuum of ``path`` as a dict of arrays plus ``"_attrs"``, or None if absent."""
+    with tdio.open_h5(path) as f:
+        if "continuum" not in f:
+            return None
+        g = f["continuum"]
+        missing = [k for k in CONTINUUM_KEYS if k not in g]
+        if missing:
+            raise tdio.TdioError(
+                f"{path}: missing " + ", ".join(f"/continuum/{k}" for k in missing))
+        out = {k: np.asarray(g[k][()]) for k in g.keys()}
+        out["_attrs"] = tdio.read_attrs(g)
+    if out["bsr_density"].shape != (out["time"].size, out["z_edges"].size - 1):
+        raise tdio.TdioError(f"{path}: /continuum/bsr_density does not match time and z_edges")
+    return out
+
+
+def plot_continuum(cg, co, d, m, out):
+    """DEM (coarse-grained) and continuum side by side from the continuum's start on."""
+    t = co["time"]
+    sel = np.isin(cg["time"], t)
+    te = np.concatenate(([t[0]], 0.5 * (t[1:] + t[:-1]), [t[-1]]))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    ztop = max(cg["z_edges"][-1], co["z_edges"][-1]) / d
+    vmax = max(np.max(cg["density"][sel]), np.max(co["bsr_density"])) * d / m
+    for ax, edges, rho, title in (
+            (axes[0, 0], cg["z_edges"], cg["density"][sel], "DEM, coarse-grained"),
+            (axes[0, 1], co["z_edges"], co["bsr_density"],
+             f"continuum ({co['_attrs'].get('kernel', '?')}, Eulerian)")):
+        ax.grid(False)
+        mesh = ax.pcolormesh(te, edges / d, (rho * d / m).T, shading="flat", cmap="viridis",
+                             vmin=0.0, vmax=vmax)
+        ax.set_ylim(0, ztop)
+        ax.set_title(title)
+        ax.set_xlabel(r"$t$ (s)")
+        ax.set_ylabel(r"$z/d$")
+    fig.colorbar(mesh, ax=axes[0, :].tolist(), label=r"$\rho\,d/m$")
+    ax = axes[1, 0]
+    ax.plot(t, co["dem_z_cm"] / d, color=tdplot.colour(0), label="DEM")
+    ax.plot(t, co["bsr_z_cm"] / d, color=tdplot.colour(1), ls="--", label="continuum")
+    ax.set_xlabel(r"$t$ (s)")
+    ax.set_ylabel(r"$z_{cm}/d$")
+    ax.legend()
+    ax = axes[1, 1]
+    for y, i, label, ls in ((co["dem_kinetic"], 0, "DEM kinetic", "-"),
+                            (co["bsr_kinetic"], 1, "continuum kinetic", "--")):
+        ok = y > 0
+        ax.semilogy(t[ok], y[ok], color=tdplot.colour(i), ls=ls, label=label)
+    ax.set_xlabel(r"$t$ (s)")
+    ax.set_ylabel("J")
+    ax2 = ax.twinx()
+    ax2.plot(t, co["density_l1"], color=tdplot.colour(2), lw=0.8, label=r"L1($\rho$)/(N m)")
+    ax2.set_ylabel(r"$\int|\rho_{BSR}-\rho_{CG}|\,dz/(Nm)$")
+    ax2.grid(False)
+    lines = ax.get_legend_handles_labels()
+    lines2 = ax2.get_legend_handles_labels()
+    ax.legend(lines[0] + lines2[0], lines[1] + lines2[1], loc="lower left")
+    fig.savefig(out)
+    print(f"wrote {out}")
 
 
 def diameter_of(cg):
@@ -127,6 +199,9 @@ def main(argv=None):
     fig.tight_layout()
     fig.savefig(out)
     print(f"wrote {out}")
+    co = read_continuum(args.file)
+    if co is not None:
+        plot_continuum(cg, co, d, m, out.rsplit(".png", 1)[0] + "_continuum.png")
     return 0
 
 

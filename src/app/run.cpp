@@ -329,12 +329,18 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
 }  // namespace
 
 std::vector<std::string> validate_case(const core::Case& c) {
-  bridge::cg_settings(c);  // bridge (issue #5): throws InputError if [coarse_grain] cannot work
+  // bridge (issue #5): throws InputError if [coarse_grain] cannot work with the case.
+  const bool cg_unstored = bridge::cg_settings(c).enabled && !c.boolean("output.write_file");
   if (c.string("scene.engine") == "bsr") {
     bsr::make_kernel(c.string("bsr.kernel"), bsr_material(c));  // throws InputError if invalid
     return {};
   }
-  return dem::dem_parameters(c).warnings;
+  std::vector<std::string> warnings = dem::dem_parameters(c).warnings;
+  if (cg_unstored)
+    warnings.push_back(
+        "coarse_grain.enabled = true with output.write_file = false: no run file, so the "
+        "coarse-grained fields are not computed");
+  return warnings;
 }
 
 RunRecord run_case(const core::Case& c, const RunOptions& options) {

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <limits>
 
+#include "tapdecay/bridge/continuum.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/version.hpp"
 
@@ -195,13 +196,19 @@ void CgRecorder::finish(io::Location& f) {
   write_coarse_grain(f, series_);
 }
 
-CgSeries coarse_grain_run_file(const std::filesystem::path& run, const std::filesystem::path& out,
-                               const std::vector<std::string>& overrides) {
+CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
+                                   const std::filesystem::path& out,
+                                   const std::vector<std::string>& overrides,
+                                   const ContinuumStart* continuum) {
   if (!std::filesystem::exists(run)) throw InputError({run.string() + ": no such file"});
   if (std::filesystem::exists(out) && std::filesystem::equivalent(run, out))
     throw InputError({"the output file must differ from the run file " + run.string()});
-  CgSeries s;
+  CgFileResult result;
+  CgSeries& s = result.series;
   std::string case_text;
+  std::unique_ptr<core::Waveform> tap;
+  bsr::Material material;
+  double gravity = 0.0;
   {
     io::File f(run, io::File::Mode::read);
     if (!f.has_attr("case") || !f.has("summary"))
@@ -216,8 +223,10 @@ CgSeries coarse_grain_run_file(const std::filesystem::path& run, const std::file
     io::Group summary = f.open_group("summary");
     s.mass = summary.attr_real("mass");
     const auto n = static_cast<std::size_t>(summary.attr_integer("n_particles"));
-    const auto tap = core::make_waveform(c.string("tap.waveform"), summary.attr_real("frequency"),
-                                         summary.attr_real("amplitude"));
+    tap = core::make_waveform(c.string("tap.waveform"), summary.attr_real("frequency"),
+                              summary.attr_real("amplitude"));
+    material = case_material(c);
+    gravity = c.real("scene.gravity");
     const std::vector<double> time = f.open_group("series").read_reals("time");
     io::Group traj = f.open_group("trajectories");
     const std::vector<double> z = traj.read_reals("z"), v = traj.read_reals("v");
@@ -234,6 +243,9 @@ CgSeries coarse_grain_run_file(const std::filesystem::path& run, const std::file
     case_text = c.to_toml();
   }
   coarse_grain_column(s);
+  if (continuum)
+    result.continuum = std::make_shared<ContinuumComparison>(
+        continue_with_bsr(s, material, gravity, *tap, *continuum));
   std::filesystem::create_directories(out.parent_path().empty() ? std::filesystem::path(".")
                                                                 : out.parent_path());
   const std::filesystem::path part = out.string() + ".part";
@@ -245,6 +257,7 @@ CgSeries coarse_grain_run_file(const std::filesystem::path& run, const std::file
       f.attr("case", case_text);
       f.attr("created_utc", utc_now());
       write_coarse_grain(f, s);
+      if (result.continuum) write_continuum(f, *result.continuum);
     }
     std::filesystem::rename(part, out);
   } catch (...) {
@@ -252,7 +265,7 @@ CgSeries coarse_grain_run_file(const std::filesystem::path& run, const std::file
     std::filesystem::remove(part, ec);
     throw;
   }
-  return s;
+  return result;
 }
 
 }  // namespace tapdecay::bridge

@@ -17,6 +17,7 @@
 #include "tapdecay/app/progress.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/app/sweep.hpp"
+#include "tapdecay/bridge/continuum.hpp"
 #include "tapdecay/bridge/record.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
@@ -159,17 +160,30 @@ int cmd_schema(bool markdown) {
 }
 
 // --- bridge (issue #5): `tapdecay cg`
-int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::string>& sets) {
+int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::string>& sets,
+           const bridge::ContinuumStart* continuum) {
   if (out.empty()) {
     std::filesystem::path p(run_file);
     p.replace_extension(".cg.h5");
     out = p.string();
   }
-  const auto s = bridge::coarse_grain_run_file(run_file, out, sets);
-  std::size_t cells = s.edges.empty() ? 0 : s.edges.size() - 1;
+  const auto r = bridge::coarse_grain_run_file(run_file, out, sets, continuum);
+  const auto& s = r.series;
+  const std::size_t cells = s.edges.empty() ? 0 : s.edges.size() - 1;
   std::printf("coarse-grained %zu snapshots on %zu cells of %.4g m (%s kernel, w = %.4g m)\n",
               s.time.size(), cells, s.settings.spacing,
               std::string(bridge::kernel_shape_name(s.settings.kernel)).c_str(), s.settings.width);
+  if (r.continuum) {
+    const auto& c = *r.continuum;
+    std::printf("continuum (%s, Eulerian) from t = %.6g s to %.6g s: %ld CVODE steps\n",
+                c.kernel.c_str(), c.start_time, c.time.back(), c.cvode_steps);
+    std::printf("%12s %12s %12s %12s %12s %10s\n", "t [s]", "z_cm DEM [m]", "z_cm BSR [m]",
+                "E_k DEM [J]", "E_k BSR [J]", "L1(rho)");
+    const std::size_t step = std::max<std::size_t>(1, c.time.size() / 10);
+    for (std::size_t i = 0; i < c.time.size(); i += step)
+      std::printf("%12.6g %12.6g %12.6g %12.4g %12.4g %10.3g\n", c.time[i], c.dem_z_cm[i],
+                  c.bsr_z_cm[i], c.dem_kinetic[i], c.bsr_kinetic[i], c.density_l1[i]);
+  }
   std::printf("wrote %s\n", out.c_str());
   return kExitOk;
 }
@@ -228,6 +242,19 @@ int main(int argc, char** argv) {
   cg->add_option("-o,--output", cg_out, "Output file (default: RUNFILE with .cg.h5)");
   cg->add_option("--set", sets,
                  "Override a case key of the run, e.g. coarse_grain.width_over_d=1 (repeatable)");
+  bridge::ContinuumStart cont;
+  std::string cont_rec = "first_order";
+  auto* cont_opt = cg->add_option("--continuum", cont.kernel,
+                                  "Also start the continuum (this BSR kernel, Eulerian grid on the "
+                                  "CG cells) from a snapshot and compare it with the DEM");
+  cg->add_option("--from", cont.start_time, "Continuum start: the first snapshot at or after (s)")
+      ->needs(cont_opt);
+  cg->add_option("--until", cont.end_time, "Continuum end: the last snapshot at or before (s)")
+      ->needs(cont_opt);
+  cg->add_option("--reconstruction", cont_rec, "first_order or muscl")
+      ->check(CLI::IsMember({"first_order", "muscl"}))
+      ->needs(cont_opt);
+  cg->add_option("--rtol", cont.rtol, "CVODE relative tolerance")->needs(cont_opt);
   // --- end bridge
 
   try {
@@ -248,7 +275,10 @@ int main(int argc, char** argv) {
       return tapdecay::kExitOk;
     }
     if (*schema) return cmd_schema(markdown);
-    if (*cg) return cmd_cg(file, cg_out, sets);  // bridge (issue #5)
+    if (*cg) {  // bridge (issue #5)
+      if (*cont_opt) cont.reconstruction = bsr::parse_reconstruction(cont_rec);
+      return cmd_cg(file, cg_out, sets, *cont_opt ? &cont : nullptr);
+    }
   } catch (const tapdecay::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.c_str());
     return tapdecay::kExitBadInput;

@@ -5,3 +5,6 @@ tapdecay_test(bridge_cg_test SOURCES test_coarse_grain.cpp LIBS tapdecay_bridge 
 tapdecay_test(bridge_run_test SOURCES test_cg_run.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 target_compile_definitions(bridge_run_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(bridge_run_test tapdecay)
+
+# A continuum run started from a coarse-grained state.
+tapdecay_test(bridge_continuum_test SOURCES test_continuum.cpp LIBS tapdecay_bridge LABEL unit TIMEOUT 120)

@@ -145,6 +145,34 @@ TEST_F(CgRun, CommandCoarseGrainsStoredTrajectoriesLikeTheRun) {
   for (double x : gc.read_reals("total_mass")) EXPECT_NEAR(x, mass, 1e-13 * mass);
 }
 
+TEST_F(CgRun, CommandStartsTheContinuumFromASnapshot) {
+  const fs::path file = run(make_case({"output.trajectories=true"}), "cont");
+  const fs::path out = dir_ / "cont.cg.h5";
+  ASSERT_EQ(cli("cg '" + file.string() + "' --continuum density_aware --from 0.05 --until 0.08"),
+            kExitOk);
+  io::File f(out, io::File::Mode::read);
+  ASSERT_TRUE(f.has("continuum"));
+  io::Group g = f.open_group("continuum");
+  EXPECT_EQ(g.attr_string("kernel"), "density_aware");
+  const auto t = g.read_reals("time"), m = g.read_reals("bsr_mass");
+  const auto zd = g.read_reals("dem_z_cm"), zb = g.read_reals("bsr_z_cm");
+  ASSERT_GE(t.size(), 10u);
+  EXPECT_GE(t.front(), 0.05);
+  EXPECT_LE(t.back(), 0.08 + 1e-9);
+  const double mass = 4 * f.open_group("coarse_grain").attr_real("particle_mass");
+  for (double x : m) EXPECT_NEAR(x, mass, 1e-9 * mass);
+  // The start is the CG state: the centre of mass agrees up to the midpoint rule's O(h^2).
+  EXPECT_NEAR(zb.front(), zd.front(), 1e-5 * 0.005);
+  const auto rho = g.read_reals("bsr_density"), edges = g.read_reals("z_edges");
+  EXPECT_EQ(rho.size(), t.size() * (edges.size() - 1));
+  // A kernel the registry does not know: exit code 2, nothing written.
+  const fs::path bad = dir_ / "bad.h5";
+  EXPECT_EQ(cli("cg '" + file.string() + "' -o '" + bad.string() + "' --continuum nope"),
+            kExitBadInput);
+  EXPECT_FALSE(fs::exists(bad));
+  EXPECT_FALSE(fs::exists(bad.string() + ".part"));
+}
+
 TEST_F(CgRun, CommandRefusesARunWithoutTrajectories) {
   const fs::path file = run(make_case({}), "bare");
   const fs::path out = dir_ / "bare.cg.h5";
@@ -166,7 +194,11 @@ TEST_F(CgRun, InconsistentCasesAreInputErrors) {
   EXPECT_THROW(
       app::validate_case(make_case({"coarse_grain.enabled=true", "coarse_grain.interval=0.001"})),
       InputError);
-  EXPECT_NO_THROW(app::validate_case(make_case({"coarse_grain.enabled=true"})));
+  EXPECT_TRUE(app::validate_case(make_case({"coarse_grain.enabled=true"})).empty());
+  const auto w =
+      app::validate_case(make_case({"coarse_grain.enabled=true", "output.write_file=false"}));
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("output.write_file"), std::string::npos);
 }
 
 }  // namespace

@@ -23,6 +23,26 @@ import tdio  # noqa: E402
 M, D, N = 5.1e-4, 0.005, 3
 
 
+def add_continuum(path):
+    """A /continuum group: the same flight for both engines, on a grid twice as high."""
+    with h5py.File(path, "a") as f:
+        cg = f["coarse_grain"]
+        t = cg["time"][10:]
+        nz = cg["z"].size
+        g = f.create_group("continuum")
+        g.attrs["kernel"] = "density_aware"
+        g["time"] = t
+        zc = 3 * D + 2.0 * t - 0.5 * 9.81 * t**2
+        g["dem_z_cm"], g["bsr_z_cm"] = zc, zc
+        g["dem_kinetic"] = g["bsr_kinetic"] = 0.5 * N * M * (2.0 - 9.81 * t)**2
+        g["bsr_mass"] = np.full(t.size, N * M)
+        g["density_l1"] = np.zeros(t.size)
+        g["z_edges"] = np.arange(2 * nz + 1) * D / 4
+        rho = np.zeros((t.size, 2 * nz))
+        rho[:, :nz] = cg["density"][10:]
+        g["bsr_density"] = rho
+
+
 def gaussian_column(path, with_group=True):
     """Three particles in free flight smeared by a Gaussian of width d/2 on cells of d/4."""
     t = np.linspace(0.0, 0.3, 31)
@@ -84,6 +104,17 @@ class PlotCg(unittest.TestCase):
         dev = float(r.stdout.split("(N m) = ")[1].split()[0])
         self.assertLess(dev, 1e-4)
         self.assertGreater(dev, 1e-7)  # the script does measure the deviation
+
+    def test_continuum_figure(self):
+        path = os.path.join(self.tmp, "c.h5")
+        gaussian_column(path)
+        add_continuum(path)
+        out = os.path.join(self.tmp, "c.png")
+        r = self.run_script(path, "-o", out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertGreater(os.path.getsize(os.path.join(self.tmp, "c_continuum.png")), 10_000)
+        co = plot_cg.read_continuum(path)
+        self.assertEqual(co["bsr_density"].shape[1], co["z_edges"].size - 1)
 
     def test_missing_group_is_a_data_error(self):
         path = os.path.join(self.tmp, "b.h5")

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -71,11 +72,23 @@ class CgRecorder final : public dem::Observer {
   double next_ = 0.0;
 };
 
+struct ContinuumStart;
+struct ContinuumComparison;
+
+// What `tapdecay cg` wrote.
+struct CgFileResult {
+  CgSeries series;
+  std::shared_ptr<ContinuumComparison> continuum;  // with a continuum start only
+};
+
 // `tapdecay cg`: coarse-grains /trajectories of the run file `run` with the run's case and the
 // overrides (e.g. "coarse_grain.width_over_d=1"), and writes `out` atomically (out.part, renamed
 // when complete; nothing is left on failure). Throws InputError if the run has no trajectories.
-// Returns the series written.
-CgSeries coarse_grain_run_file(const std::filesystem::path& run, const std::filesystem::path& out,
-                               const std::vector<std::string>& overrides);
+// With `continuum`, also runs the continuum from a snapshot and writes /continuum
+// (continuum.hpp).
+CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
+                                   const std::filesystem::path& out,
+                                   const std::vector<std::string>& overrides,
+                                   const ContinuumStart* continuum = nullptr);
 
 }  // namespace tapdecay::bridge
