@@ -289,6 +289,74 @@ TEST(Conservation, EmptyRegionsAreZeroNotNaN) {
   for (double x : none.density) EXPECT_EQ(x, 0.0);
 }
 
+// --- Temperature and the lateral average ---
+
+TEST(Temperature, TwoCoincidentParticlesGiveTheRelativeVelocityVariance) {
+  // Two particles at one place, masses m1, m2, velocities u1, u2 (per axis): V is the mass-weighted
+  // mean and sigma/rho = m1 m2 (u1 - u2)^2 / (m1 + m2)^2, wherever the kernel reaches.
+  for (int dim = 1; dim <= 3; ++dim) {
+    const double m1 = 1.0, m2 = 3.0;
+    Particles p;
+    p.dim = dim;
+    p.m = {m1, m2};
+    std::vector<double> u1, u2;
+    for (int a = 0; a < dim; ++a) u1.push_back(1.0 + a), u2.push_back(-2.0 + 0.5 * a);
+    for (int a = 0; a < dim; ++a) p.x.push_back(0.5);
+    for (int a = 0; a < dim; ++a) p.x.push_back(0.5);
+    p.v = u1;
+    p.v.insert(p.v.end(), u2.begin(), u2.end());
+    const Kernel k(KernelShape::lucy, dim, 0.1);
+    UniformGrid g;
+    g.dim = dim;
+    for (int a = 0; a < dim; ++a) g.origin[a] = 0.3, g.spacing[a] = 0.05, g.count[a] = 9;
+    const Fields f = grid_fields(p, k, g);
+    double t_ref = 0;
+    for (int a = 0; a < dim; ++a)
+      t_ref += m1 * m2 * (u1[a] - u2[a]) * (u1[a] - u2[a]) / ((m1 + m2) * (m1 + m2));
+    t_ref /= dim;
+    for (std::size_t n = 0; n < g.size(); ++n) {
+      if (f.density[n] < f.density_floor) continue;
+      EXPECT_NEAR(f.granular_temperature[n], t_ref, 1e-12 * t_ref) << dim;
+      for (int a = 0; a < dim; ++a)
+        EXPECT_NEAR(f.velocity[n * dim + a], (m1 * u1[a] + m2 * u2[a]) / (m1 + m2), 1e-13);
+    }
+  }
+}
+
+TEST(LateralAverage, ProfileIsTheLateralMeanOfTheFullField) {
+  // 3D: the z-profile (marginal kernel, lateral area A) against the full grid's point values
+  // averaged over a lateral box that contains every kernel, by the midpoint rule on a resolving
+  // grid (h = w/5; Lucy is C^2: measured 1.2e-7 of the peak).
+  const int dim = 3;
+  const double w = 0.1, h = w / 5, side = 1.2;
+  const Kernel k(KernelShape::lucy, dim, w);
+  Particles p = random_particles(dim, 40, 0.4, 0.8, 41, 0.2);
+  UniformGrid g;
+  g.dim = dim;
+  for (int a = 0; a < dim; ++a) g.origin[a] = h / 2, g.spacing[a] = h;
+  g.count = {static_cast<std::size_t>(side / h), static_cast<std::size_t>(side / h), 60};
+  const Fields f = grid_fields(p, k, g);
+  std::vector<double> z;
+  for (std::size_t i = 0; i < g.count[2]; ++i)
+    z.push_back(g.origin[2] + static_cast<double>(i) * h);
+  CgOptions o;
+  o.lateral_area = side * side;
+  const Fields prof = profile_points(p, k, z, o);
+  double peak = 0, err = 0;
+  for (std::size_t iz = 0; iz < z.size(); ++iz) {
+    double mean = 0;
+    for (std::size_t ix = 0; ix < g.count[0]; ++ix)
+      for (std::size_t iy = 0; iy < g.count[1]; ++iy)
+        mean += f.density[(ix * g.count[1] + iy) * g.count[2] + iz] * h * h;
+    mean /= o.lateral_area;
+    peak = std::max(peak, prof.density[iz]);
+    err = std::max(err, std::abs(mean - prof.density[iz]));
+  }
+  std::printf("lateral mean of the 3D field vs the marginal profile: max error %.2e of the peak\n",
+              err / peak);
+  EXPECT_LT(err, 1e-6 * peak);
+}
+
 // --- Symmetries ---
 
 TEST(Symmetry, TranslationAndGalileanInvariance) {
