@@ -214,6 +214,12 @@ CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
     if (!f.has_attr("case") || !f.has("summary"))
       throw InputError({run.string() + ": not a complete tapdecay run file"});
     case_text = f.attr_string("case");
+    {
+      io::Group summary = f.open_group("summary");
+      if (summary.has_attr("engine") && summary.attr_string("engine") != "dem")
+        throw InputError({run.string() + ": a " + summary.attr_string("engine") +
+                          " (continuum) run has no particles to coarse-grain"});
+    }
     if (!f.has("trajectories"))
       throw InputError({run.string() +
                         ": no /trajectories; rerun the case with output.trajectories = true (or "

@@ -183,6 +183,9 @@ TEST_F(CgRun, CommandRefusesARunWithoutTrajectories) {
   EXPECT_FALSE(fs::exists(out.string() + ".part"));
   EXPECT_EQ(cli("cg '" + (dir_ / "missing.h5").string() + "'", &err), kExitBadInput);
   EXPECT_EQ(cli("cg '" + file.string() + "' --set coarse_grain.kernel=box", &err), kExitBadInput);
+  const fs::path bsr = run(make_case({"scene.engine=\"bsr\"", "scene.n_particles=2"}), "bsr");
+  EXPECT_EQ(cli("cg '" + bsr.string() + "'", &err), kExitBadInput);
+  EXPECT_NE(err.find("continuum"), std::string::npos) << err;
 }
 
 TEST_F(CgRun, InconsistentCasesAreInputErrors) {
