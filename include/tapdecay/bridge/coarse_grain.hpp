@@ -37,12 +37,12 @@ std::string_view kernel_shape_name(KernelShape s);
 
 // A normalised, radially symmetric kernel phi(|x|) in D dimensions with support radius c.
 //   gaussian: phi = A exp(-r^2 / (2 w^2)) for r < c = 3 w, A normalising it over that truncated
-//             ball (Weinhart et al. 2012, Sec. 3; MercuryCG's cut-off Gaussian).
+//             ball (Weinhart et al. 2012; MercuryCG's cut-off Gaussian).
 //   lucy:     phi = C_D (1 + 3 r/c)(1 - r/c)^3 for r < c (Lucy 1977, AJ 82, 1013), C_1 = 5/(4c),
 //             C_2 = 5/(pi c^2), C_3 = 105/(16 pi c^3); c is chosen so that the standard deviation
 //             of each coordinate is w: c^2 = 21/2 w^2 (1D), 56/5 w^2 (2D), 12 w^2 (3D).
 // So `width` is the per-axis standard deviation for the Lucy kernel and the untruncated one for
-// the Gaussian (whose truncated std is 0.9707 w in 1D).
+// the Gaussian (whose truncated std is 0.9866 w in 1D).
 class Kernel {
  public:
   Kernel(KernelShape shape, int dim, double width);
@@ -147,8 +147,8 @@ Fields grid_fields_fft(const Particles& p, const Kernel& k, const UniformGrid& g
 //                          the cutoff, phi(c - |h|) (with |h| the cell diagonal).
 double fft_error_bound(const Kernel& k, const UniformGrid& g);
 
-// Gaussian time smoothing (Weinhart et al. 2012, Sec. 3.3: the sums are averaged in time with
-// a kernel psi): each output is sum_n psi(t_k - t_n) F_n / sum_n psi(t_k - t_n) with
+// Gaussian time smoothing (Weinhart et al. 2012: the sums are averaged in time with a kernel
+// psi): each output is sum_n psi(t_k - t_n) F_n / sum_n psi(t_k - t_n) with
 // psi = exp(-(t_k - t_n)^2 / (2 tau^2)) cut off at 3 tau, normalised over the snapshots available
 // (so mass stays exact and tau -> 0 is the identity). The sums rho, j and S = sum m v v phi are
 // averaged; V = <j>/<rho> and sigma = <S> - <j><j>/<rho> follow from them, so sigma includes the
