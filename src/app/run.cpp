@@ -3,10 +3,12 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
 
+#include "tapdecay/bridge/record.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/error.hpp"
@@ -353,6 +355,8 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
 }  // namespace
 
 std::vector<std::string> validate_case(const core::Case& c) {
+  // bridge (issue #5): throws InputError if [coarse_grain] cannot work with the case.
+  const bool cg_unstored = bridge::cg_settings(c).enabled && !c.boolean("output.write_file");
   if (c.string("scene.engine") == "bsr") {
     // Throw InputError for an invalid kernel, parameter or override.
     const bsr::BsrSettings s = bsr_settings(c);
@@ -373,7 +377,12 @@ std::vector<std::string> validate_case(const core::Case& c) {
     }
     return {};
   }
-  return dem::dem_parameters(c).warnings;
+  std::vector<std::string> warnings = dem::dem_parameters(c).warnings;
+  if (cg_unstored)
+    warnings.push_back(
+        "coarse_grain.enabled = true with output.write_file = false: no run file, so the "
+        "coarse-grained fields are not computed");
+  return warnings;
 }
 
 RunRecord run_case(const core::Case& c, const RunOptions& options) {
@@ -387,8 +396,18 @@ RunRecord run_case(const core::Case& c, const RunOptions& options) {
   } else {
     write_run_file(options.file, c, [&](io::File& f) {
       SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress);
-      const dem::TapResult r = dem::run_dem(p, &writer);
+      // --- bridge (issue #5): /coarse_grain when the case asks. The recorder needs z and v in
+      // every sample, so the engine hands them out; /trajectories stays as the case says.
+      const bridge::CgSettings cgs = bridge::cg_settings(c);
+      dem::DemParameters pr = p;
+      pr.protocol.trajectories = p.protocol.trajectories || cgs.enabled;
+      const auto cg_tap = core::make_waveform(p.waveform, p.frequency, p.amplitude);
+      std::optional<bridge::CgRecorder> cg;
+      if (cgs.enabled) cg.emplace(cgs, p.mass, *cg_tap, &writer);
+      const dem::TapResult r = dem::run_dem(pr, cg ? &*cg : static_cast<dem::Observer*>(&writer));
       writer.finish();
+      if (cg) cg->finish(f);
+      // --- end bridge
       rec = make_record(c, p, r);
       rec.wall_time_s =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
