@@ -142,6 +142,8 @@ void write_record(io::Location& s, const RunRecord& r) {
   s.attr("status", r.status);
   if (r.engine == "bsr") {
     s.attr("relaxed_height", r.relaxed_height);
+    s.attr("energy_budget_residual", r.energy_budget_residual);
+    s.attr("mass_lost", r.mass_lost);
     for (auto [name, v] : std::initializer_list<std::pair<const char*, std::int64_t>>{
              {"cvode_steps", r.cvode_steps},
              {"cvode_rhs_evals", r.cvode_rhs_evals},
@@ -305,6 +307,8 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
   rec.steps_taken = rec.cvode_steps = r.tap_stats.steps;
   rec.steps_plain = 0;
   rec.relaxed_height = r.relaxed_height;
+  rec.energy_budget_residual = r.energy_budget_residual;
+  rec.mass_lost = r.mass_lost;
   rec.cvode_rhs_evals = r.tap_stats.rhs_evals;
   rec.cvode_jac_evals = r.tap_stats.jac_evals;
   rec.cvode_nonlinear_iters = r.tap_stats.nonlinear_iters;
@@ -427,6 +431,9 @@ RunRecord read_run_record(const std::filesystem::path& file) {
   r.status = s.attr_string("status");
   if (r.engine == "bsr") {
     r.relaxed_height = s.attr_real("relaxed_height");
+    if (s.has_attr("energy_budget_residual"))
+      r.energy_budget_residual = s.attr_real("energy_budget_residual");
+    if (s.has_attr("mass_lost")) r.mass_lost = s.attr_real("mass_lost");
     r.cvode_steps = s.attr_integer("cvode_steps");
     r.cvode_rhs_evals = s.attr_integer("cvode_rhs_evals");
     r.cvode_jac_evals = s.attr_integer("cvode_jac_evals");
@@ -518,6 +525,11 @@ std::string format_summary(const RunRecord& r) {
   if (r.engine == "bsr") {
     s += fmt::format("relaxed column height = {:.4f} N d\n",
                      r.relaxed_height / (r.n_particles * r.diameter));
+    if (!std::isnan(r.energy_budget_residual))
+      s += fmt::format("energy budget (Eq. 17): max |E(t) - E(0) - W(t)| = {:.3g} E0\n",
+                       r.energy_budget_residual);
+    if (r.mass_lost > 0)
+      s += fmt::format("mass lost through the grid's top = {:.3g} of the total\n", r.mass_lost);
     s += fmt::format(
         "CVODE: {} steps, {} rhs evaluations, {} Jacobians, {} error test failures, "
         "wall time {:.3g} s\n",

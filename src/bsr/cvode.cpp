@@ -103,6 +103,7 @@ struct Cvode::Impl {
   VectorHandle y;  // initial state, then CVODE's output vector
   VectorHandle abstol;
   VectorHandle constraints;
+  VectorHandle scratch;  // interpolate()'s output
   MatrixHandle matrix;
   LinSolHandle linsol;
   NonlinSolHandle nonlinsol;
@@ -359,6 +360,22 @@ const CvodeOptions& Cvode::options() const {
 }
 double Cvode::time() const {
   return impl().t_current;
+}
+
+double Cvode::last_step() const {
+  Impl& s = impl();
+  sunrealtype h = 0.0;
+  s.check(CVodeGetLastStep(s.mem.get(), &h), "CVodeGetLastStep");
+  return h;
+}
+
+void Cvode::interpolate(double t, std::span<double> y) const {
+  Impl& s = impl();
+  if (!s.initialized) throw std::logic_error("Cvode::interpolate before initialize");
+  if (y.size() != s.n) throw std::invalid_argument("Cvode::interpolate: y has the wrong size");
+  if (!s.scratch) s.scratch = s.new_vector(std::span<const double>(y.data(), y.size()));
+  s.check(CVodeGetDky(s.mem.get(), t, 0, s.scratch.get()), "CVodeGetDky");
+  std::copy_n(vec_data(s.scratch.get()), s.n, y.begin());
 }
 
 void Cvode::set_rhs_failure_reason(std::string why) {

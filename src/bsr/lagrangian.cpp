@@ -99,6 +99,28 @@ NodeEnergies LagrangianColumn<K>::energies(BaseMotion base, std::span<const doub
 }
 
 template <class K>
+double LagrangianColumn<K>::power(BaseMotion base, std::span<const double> y) const {
+  constexpr bool density = K::kind == KernelKind::density;
+  if constexpr (density) smoothed_density(y, rho_);
+  double p = 0.0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const double h = y[2 * i] - base.position, u = y[2 * i + 1];
+    p += m_ * (u * wall_.theta_viscous(h, u - base.velocity) +
+               base.velocity * wall_.theta_conservative(h));
+    for (std::size_t j = i + 1; j < n_; ++j) {
+      const double s = y[2 * i] - y[2 * j];
+      if (-s >= radius_) break;
+      const double w = u - y[2 * j + 1];
+      if constexpr (density)
+        p += m_ * m_ * w * kernel_.theta_viscous(s, w, rho_[i], rho_[j]);
+      else
+        p += m_ * m_ * w * kernel_.theta_viscous(s, w, 0.0, 0.0);
+    }
+  }
+  return p;
+}
+
+template <class K>
 long LagrangianColumn<K>::band(std::span<const double> y) const {
   std::size_t k = 1;
   for (std::size_t i = 0; i < n_; ++i) {

@@ -104,8 +104,9 @@ class LagrangianModel {
   }
   // Top node - bottom node + one close-packed spacing.
   double height(std::span<const double> y) const { return y[2 * (n_ - 1)] - y[0] + spacing_; }
-  // Nothing to check: mass is conserved by construction, crossing nodes are refused by rhs().
-  std::string check(double, std::span<const double>) const { return {}; }
+  // Mass is conserved by construction (crossing nodes are refused by rhs()).
+  double mass_lost(std::span<const double>) const { return 0.0; }
+  double power(BaseMotion b, std::span<const double> y) const { return col_.power(b, y); }
   // Node positions, m, and velocities, m/s.
   std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
   std::vector<double> velocity_profile(std::span<const double> y) const {
@@ -115,6 +116,7 @@ class LagrangianModel {
     for (std::size_t i = 0; i < n_; ++i) y[2 * i + 1] = v;
   }
   double cell_width() const { return 0.0; }
+  double grid_top() const { return 0.0; }
 
  private:
   double mean(std::span<const double> y, std::size_t offset) const {
@@ -191,16 +193,11 @@ class EulerianModel {
     return bottom(y) - b.position < wall_.support();
   }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
-  // Mass leaves only through the grid's top: refuse to go on once it has.
-  std::string check(double t, std::span<const double> y) const {
-    const double lost = 1.0 - col_.total_mass(y) / mass_;
-    if (std::abs(lost) <= 1e-10) return {};
-    std::ostringstream why;
-    why << "at t = " << t << " s a fraction " << lost
-        << " of the mass has left the Eulerian grid through its top (z = " << col_.height()
-        << " m); raise bsr.grid_height_over_d";
-    return why.str();
-  }
+  // Mass leaves only through the grid's top; the fraction that has.
+  double mass_lost(std::span<const double> y) const { return 1.0 - col_.total_mass(y) / mass_; }
+  // The Eq. 17 budget is not split into conservative and dissipative parts on the grid yet.
+  double power(BaseMotion, std::span<const double>) const { return std::nan(""); }
+  double grid_top() const { return col_.height(); }
   // Cell densities, kg/m, and (vacuum-safe) velocities, m/s.
   std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
   std::vector<double> velocity_profile(std::span<const double> y) const {
@@ -250,6 +247,14 @@ class EulerianModel {
   WallKernel wall_;
   double mass_, rho_c_, length_, fill_ = 0.0;
 };
+
+std::string mass_lost_message(const char* phase, double t, double lost, double top) {
+  std::ostringstream why;
+  why << "bsr " << phase << ": at t = " << t << " s a fraction " << lost
+      << " of the mass has left the Eulerian grid through its top (z = " << top
+      << " m); raise bsr.grid_height_over_d";
+  return why.str();
+}
 
 void add(CvodeStats& total, const CvodeStats& st) {
   total.steps += st.steps;
@@ -302,8 +307,8 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
     try {
       for (double t = 0.0; t < s.relax_time;) {
         t = cv.advance(std::min(s.relax_time, t + 50 * mat.contact_time), y);
-        if (const std::string why = model.check(t, y); !why.empty())
-          throw SimulationError("bsr relaxation: " + why);
+        if (const double lost = model.mass_lost(y); std::abs(lost) > 1e-12)
+          throw SimulationError(mass_lost_message("relaxation", t, lost, model.grid_top()));
         if (model.energies(rest_base, y).kinetic < tol) break;
       }
     } catch (const SolverError& e) {
@@ -327,6 +332,10 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
     return BaseMotion{tap.position(t), tap.velocity(t)};
   };
   model.configure(opt, y);
+  const bool budget = !std::isnan(model.power(base_at(0.0), y));
+  std::vector<double> scratch(n);
+  double work = 0.0, e_start = 0.0;  // J: the integral of Eq. 17's power, E at t = 0
+  if (budget) r.energy_budget_residual = 0.0;
   double t = 0.0, next_sample = 0.0;
   bool armed = false, on_base = true, launched = false, first = true;
   // Two segments: the tap (the base moves) and after it (the base rests); CVODE restarts at the
@@ -358,11 +367,29 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
       } catch (const SolverError& e) {
         throw fail(t <= t_end ? "tap" : "decay after the tap", e);
       }
-      if (const std::string why = model.check(t, y); !why.empty())
-        throw SimulationError("bsr: " + why);
+      const double lost = model.mass_lost(y);
+      r.mass_lost = std::max(r.mass_lost, lost);
+      if (lost > s.max_mass_lost)
+        throw SimulationError(mass_lost_message("tap", t, lost, model.grid_top()));
+      if (budget && !first) {
+        // Eq. 17 along the run: 3-point Gauss-Legendre over CVODE's last step on its own
+        // interpolant (the step sequence is not touched).
+        static constexpr double gx[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+        static constexpr double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+        const double h = cv.last_step();
+        for (int q = 0; q < 3; ++q) {
+          const double tq = t - 0.5 * h * (1.0 - gx[q]);
+          cv.interpolate(tq, scratch);
+          work += 0.5 * h * gw[q] * model.power(base_at(tq), scratch);
+        }
+      }
       const BaseMotion b = base_at(t);
       const NodeEnergies en = model.energies(b, y);
       const double e = en.total() - r.rest_energy;
+      if (first) e_start = en.total();
+      if (budget)
+        r.energy_budget_residual =
+            std::max(r.energy_budget_residual, std::abs(en.total() - e_start - work) / r.e0);
       first = false;
       const double zc = model.z_cm(y), vc = model.v_cm(y);
       const bool contact_now = model.on_base(b, y);
@@ -391,6 +418,7 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
     add(r.tap_stats, cv.stats());
   }
   r.final_time = t;
+  r.dissipated_work = budget ? work : std::nan("");
   r.final_z = model.profile(y);
   r.final_u = model.velocity_profile(y);
   return r;

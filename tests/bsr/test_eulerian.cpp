@@ -15,7 +15,9 @@
 #include "tapdecay/bsr/eulerian.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/lagrangian.hpp"
+#include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/physics.hpp"
+#include "tapdecay/core/tap.hpp"
 
 namespace tapdecay::bsr {
 namespace {
@@ -521,6 +523,47 @@ TEST(BsrEulerian, AgreesWithTheLagrangianDiscretisationOnARelaxedColumn) {
     EXPECT_LT(previous_z, 0.03) << to_string(rec);
     EXPECT_LT(previous_e, 0.03) << to_string(rec);
   }
+}
+
+// The tap protocol on the Eulerian grid (bsr.discretisation = "eulerian"): a column of N d
+// relaxes to N d (the equilibrium fill), mass stays N m, and E(t) is finite at every sample.
+TEST(BsrEulerian, TapProtocolRelaxesAndConservesMass) {
+  const Material m = steel(0.9);
+  BsrSettings s;
+  s.kernel = "density_aware";
+  s.discretisation = Discretisation::eulerian;
+  s.n_particles = 3;
+  s.nodes_per_particle = 4;  // cells per particle length
+  s.max_time = 0.02;
+  s.sample_interval = 1e-4;
+  const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  std::printf(
+      "[ measured ] eulerian tap: relaxed height %.4f N d, mass lost %.2e, E_max %.3f E0, "
+      "launch %.3f v_peak, %ld steps\n",
+      r.relaxed_height / (3 * m.diameter), r.mass_lost, r.e_max / r.e0,
+      r.launch_velocity / r.v_peak, r.tap_stats.steps);
+  EXPECT_NEAR(r.relaxed_height / (3 * m.diameter), 1.0, 0.05);
+  EXPECT_LT(r.mass_lost, 1e-12);
+  ASSERT_FALSE(r.series.empty());
+  for (const auto& x : r.series) EXPECT_TRUE(std::isfinite(x.energy)) << x.time;
+}
+
+// KNOWN BUG (issue #3, open): the Eulerian base is not energy-consistent. In the base's frame the
+// column's energy cannot grow, so its centre of mass leaves at most at 2 v_peak (the Lagrangian
+// passes the same check, test_lagrangian.cpp); measured here 2.71 v_peak and E_max = 7.8 E0 for
+// N = 3, eps = 0.9, A = d, 4 cells per d. The base force is the mean of the wall kernel over the
+// material packed against the cell's upper face at the density of the cell above, which is not
+// the gradient of the base energy used in E(t). Enable when fixed.
+TEST(BsrEulerian, DISABLED_LaunchNeverExceedsTwiceThePeakBaseSpeed) {
+  const Material m = steel(0.9);
+  BsrSettings s;
+  s.kernel = "density_aware";
+  s.discretisation = Discretisation::eulerian;
+  s.n_particles = 3;
+  s.nodes_per_particle = 4;
+  s.max_time = 0.05;
+  const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  EXPECT_LE(r.launch_velocity, 2.0 * r.v_peak);
 }
 
 }  // namespace

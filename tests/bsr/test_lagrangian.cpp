@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 #include <vector>
 
 #include "tapdecay/bsr/cvode.hpp"
@@ -115,6 +117,56 @@ TEST(BsrLagrangian, PureBsrWithOneNodePerParticleIsTheDem) {
   EXPECT_NEAR(b.tau_r / d.tau_r, 1.0, 2e-3);
   EXPECT_NEAR(b.launch_velocity / d.launch_velocity, 1.0, 2e-3);
   EXPECT_NEAR(b.relaxed_height, m.diameter, 1e-6 * m.diameter);
+}
+
+// Eq. 17 along a tap: E(t) - E(0) must equal the integrated power of the non-conservative forces
+// (kernel and base dashpots, the moving base's spring) W(t), a conservation law the run monitors
+// with its own quadrature; the residual must shrink with the integrator's tolerance.
+TEST(BsrLagrangian, EnergyBudgetOfEq17ClosesToTheIntegratorTolerance) {
+  const Material m = steel(0.9);
+  for (const char* kernel : {"pure_bsr", "density_aware"}) {
+    double previous = 1e300;
+    for (double rtol : {1e-6, 1e-8}) {
+      BsrSettings s;
+      s.kernel = kernel;
+      s.n_particles = 3;
+      s.nodes_per_particle = std::string(kernel) == "pure_bsr" ? 1 : 4;
+      s.cvode.rtol = rtol;
+      s.cvode.atol = 1e-14;
+      s.max_time = 0.2;
+      const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+      // W = the base's work minus the dissipation: ~0 once the column is at rest again.
+      std::printf("[ measured ] %s rtol %g: max |E - E(0) - W| = %.3g E0, W(end) = %.4g E0\n",
+                  kernel, rtol, r.energy_budget_residual, r.dissipated_work / r.e0);
+      ASSERT_TRUE(std::isfinite(r.energy_budget_residual));
+      EXPECT_LT(r.energy_budget_residual, 1e-3) << kernel << " rtol " << rtol;
+      EXPECT_LT(r.energy_budget_residual, previous) << kernel << " rtol " << rtol;
+      previous = r.energy_budget_residual;
+    }
+  }
+}
+
+// Launch bound: in the base's frame the base is a wall moving at v_b(t) <= v_peak and the column's
+// energy cannot grow there, so the centre of mass leaves at most at 2 v_peak (the elastic limit).
+TEST(BsrLagrangian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
+  // (density_aware at eps = 1 has no viscosity: its pressureless bottom nodes meet at the base,
+  // docs/bsr.md.)
+  for (double eps : {0.5, 0.9, 1.0}) {
+    for (const char* kernel : {"pure_bsr", "density_aware"}) {
+      if (eps == 1.0 && std::string(kernel) == "density_aware") continue;
+      const Material m = steel(eps);
+      BsrSettings s;
+      s.kernel = kernel;
+      s.n_particles = 3;
+      s.nodes_per_particle = std::string(kernel) == "pure_bsr" ? 1 : 4;
+      s.max_time = 0.05;
+      const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+      std::printf("[ measured ] %s eps %g: launch %.4f v_peak\n", kernel, eps,
+                  r.launch_velocity / r.v_peak);
+      EXPECT_LE(r.launch_velocity, 2.0 * r.v_peak * (1.0 + 1e-6)) << kernel << " eps " << eps;
+      EXPECT_GT(r.launch_velocity, 0.0);
+    }
+  }
 }
 
 }  // namespace

@@ -148,6 +148,12 @@ class Cvode {
   // The time CVODE last returned (t0 after initialize()).
   double time() const;
 
+  // The size of the last internal step, and the state at t inside it, [time() - last_step(),
+  // time()], from the step's own interpolating polynomial (CVodeGetDky): for quadratures along
+  // the solution that do not perturb the step sequence. Throws SolverError outside the step.
+  double last_step() const;
+  void interpolate(double t, std::span<double> y) const;
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -47,6 +47,12 @@ class LagrangianColumn {
   // Right-hand side for CVODE: 0, or 1 (recoverable) if two nodes have crossed.
   int rhs(BaseMotion base, std::span<const double> y, std::span<double> ydot) const;
   NodeEnergies energies(BaseMotion base, std::span<const double> y) const;
+  // The power of the non-conservative forces, W: dE/dt of the semi-discrete system for E =
+  // energies().total() (Eq. 17 summed over the nodes, with the base's terms):
+  //   P = sum_{i<j} m^2 w_ij Theta_v,ij + sum_i m [u_i Theta_w,v(h_i, u_i - v_b) + v_b
+  //   Theta_w,c(h_i)]
+  // (the kernel's dissipation, <= 0; the base's dashpot; the work of the moving base's spring).
+  double power(BaseMotion base, std::span<const double> y) const;
   // Half-width of the Jacobian's band for the current state (see the header comment).
   long band(std::span<const double> y) const;
   std::string last_failure() const { return failure_; }

@@ -1,9 +1,8 @@
 // The tap protocol for the continuum column, identical to the DEM's (DESIGN.md section 2): a
 // relaxed column of N particle lengths on the base, the tap, E(t) relative to the relaxed state
-// including the kernel's and the base's potential energy, E0 = 1/2 M v_peak^2, tau_r, E_max. (The
-// energy budget of Eq. 17 along a run is not monitored yet: a trapezoid over CVODE's internal steps
-// is wrong where a long flight step ends inside a contact; it needs CVODE's quadrature,
-// CVodeQuadInit.)
+// including the kernel's and the base's potential energy, E0 = 1/2 M v_peak^2, tau_r, E_max, and
+// the energy budget of Eq. 17 (Lagrangian): the power of the non-conservative forces integrated
+// by Gauss-Legendre over each CVODE step on the step's interpolant, against E(t) - E(0).
 #pragma once
 
 #include <cstdint>
@@ -42,6 +41,9 @@ struct BsrSettings {
   double max_time = 100.0;
   double sample_interval = 1e-3;  // s; 0: none
   bool profiles = false;          // store the node positions / cell densities at each sample
+  // Eulerian: the largest fraction of the mass that may leave through the grid's top during the
+  // tap (grid-scale spray from the base, docs/bsr.md) before the run stops; it is reported.
+  double max_mass_lost = 1e-6;
 };
 
 struct BsrSample {
@@ -56,6 +58,11 @@ struct BsrResult {
   double relaxed_height = 0;  // top node - bottom node + d/nodes_per_particle, m
   double rest_energy = 0;     // J
   double final_time = 0;
+  // Eq. 17 budget along the tap (Lagrangian): the work of the non-conservative forces W(t) =
+  // integral of P dt and max_t |E(t) - E(0) - W(t)| / E0; NaN where not computed (Eulerian).
+  double dissipated_work = std::numeric_limits<double>::quiet_NaN();
+  double energy_budget_residual = std::numeric_limits<double>::quiet_NaN();
+  double mass_lost = 0;  // Eulerian: largest fraction of the mass that left the grid
   CvodeStats relax_stats, tap_stats;
   std::vector<BsrSample> series;
   // With BsrSettings::profiles: at each sample time, the node positions (m, Lagrangian) or the
