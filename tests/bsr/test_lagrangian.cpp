@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -166,6 +167,71 @@ TEST(BsrLagrangian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
       EXPECT_LE(r.launch_velocity, 2.0 * r.v_peak * (1.0 + 1e-6)) << kernel << " eps " << eps;
       EXPECT_GT(r.launch_velocity, 0.0);
     }
+  }
+}
+
+// Linear waves in a compressed column against the linearised dispersion relation of the lattice
+// (docs/bsr.md, "Long-wave limit of a pair kernel"): for nodes of mass m_h at spacing h,
+//   omega^2 = -2 m_h sum_{j >= 1} f'(j h) (1 - cos(q j h)),
+// f the kernel's conservative force per unit mass^2 (pure_bsr: f' = -k_n/m^2 on 0 < s < d). A
+// standing wave xi_i = a cos(q (z_i - z_mid)) released from rest is xi = a cos(q .) cos(omega t)
+// in the bulk until the release waves from the free ends arrive; at t = pi/(2 omega) the middle
+// node passes through zero, |xi_mid| / a = (pi/2) |omega_true/omega - 1| to first order. The long-
+// wave speed (omega = c q) misses it at q h ~ 1, which shows that the check discriminates.
+TEST(BsrLagrangian, LinearWavesFollowTheLatticeDispersionRelation) {
+  const Material m = steel(1.0);  // no dashpot
+  for (const char* name : {"pure_bsr", "smooth"}) {
+    const AnyKernel any = make_kernel(name, m);
+    std::visit(
+        [&](const auto& kernel) {
+          using K = std::decay_t<decltype(kernel)>;
+          const std::size_t n = 400;
+          const double h = m.diameter / 4.3;  // compressed: every node within d of ~4 neighbours
+          const double node_mass = 0.5 * m.mass;
+          WallKernel::Parameters wp = WallKernel::Parameters::from_material(m);
+          wp.contact_distance = 0.0;  // no base
+          const LagrangianColumn<K> col(kernel, WallKernel(wp), n, node_mass * n, 0.0);
+          auto fprime = [&](double x) {  // central difference of the force kernel
+            const double e = 1e-7 * m.diameter;
+            return (kernel.theta_conservative(x + e, 0.0, 0.0) -
+                    kernel.theta_conservative(x - e, 0.0, 0.0)) /
+                   (2 * e);
+          };
+          for (double qh : {0.2, 0.6, 1.2}) {
+            const double q = qh / h;
+            double w2 = 0.0, long_wave = 0.0;
+            for (int j = 1; j * h < m.diameter; ++j) {
+              w2 += -2.0 * node_mass * fprime(j * h) * (1.0 - std::cos(q * j * h));
+              long_wave += -node_mass * fprime(j * h) * (j * h) * (j * h) * q * q;
+            }
+            const double omega = std::sqrt(w2), omega_lw = std::sqrt(long_wave);
+            const double a = 1e-7 * h, mid = 0.5 * (n - 1) * h;
+            std::vector<double> y(2 * n, 0.0);
+            for (std::size_t i = 0; i < n; ++i) {
+              const double z = static_cast<double>(i) * h;
+              y[2 * i] = z + a * std::cos(q * (z - mid));
+            }
+            auto xi_mid_at = [&](double t) {
+              const std::vector<double> out = integrate(col, {}, y, t, 1e-10);
+              // Nodes 199 and 200 straddle mid symmetrically: the mean displacement there.
+              const double z0 = 199 * h, z1 = 200 * h;
+              return 0.5 * ((out[2 * 199] - z0) + (out[2 * 200] - z1)) / std::cos(0.5 * q * h);
+            };
+            const double lattice = std::abs(xi_mid_at(0.5 * std::numbers::pi / omega)) / a;
+            // The wave is there: at T/8 the middle is at cos(pi/4) of its amplitude.
+            EXPECT_NEAR(xi_mid_at(0.25 * std::numbers::pi / omega) / a, std::sqrt(0.5), 3e-3);
+            const double lw = std::abs(xi_mid_at(0.5 * std::numbers::pi / omega_lw)) / a;
+            std::printf(
+                "[ measured ] %s q h = %.1f: omega = %.5g rad/s (long-wave %.5g), "
+                "|xi_mid|/a at T/4: %.2e (lattice), %.2e (long-wave)\n",
+                name, qh, omega, omega_lw, lattice, lw);
+            EXPECT_LT(lattice, 3e-3) << name << " q h " << qh;  // omega within ~2e-3
+            if (qh > 1.0) {
+              EXPECT_GT(lw, 10 * lattice) << name;
+            }
+          }
+        },
+        any);
   }
 }
 
