@@ -256,6 +256,8 @@ bsr::BsrSettings bsr_settings(const core::Case& c) {
   s.wall_overrides = bsr::parse_overrides(c.string("bsr.wall_parameters"), "bsr.wall_parameters");
   s.discretisation = bsr::parse_discretisation(c.string("bsr.discretisation"));
   s.reconstruction = bsr::parse_reconstruction(c.string("bsr.reconstruction"));
+  s.base = c.string("bsr.base") == "mirror" ? bsr::BaseTreatment::mirror
+                                            : bsr::BaseTreatment::wall_kernel;
   s.grid_height = c.real("bsr.grid_height_over_d") * c.real("particles.diameter");
   s.n_particles = static_cast<int>(c.integer("scene.n_particles"));
   s.nodes_per_particle = static_cast<int>(c.integer("bsr.nodes_per_particle"));

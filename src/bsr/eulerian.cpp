@@ -130,6 +130,8 @@ void EulerianColumn<K>::smooth(std::span<const double> y) const {
         if (k >= j) s += weights_[j] * y[2 * (k - j)];
         if (k + j < n_) s += weights_[j] * y[2 * (k + j)];
       }
+      if (grid_.base == BaseTreatment::mirror)  // images at -(l + 1/2) dz: distance (k + l + 1) dz
+        for (std::size_t l = 0; k + l + 1 <= reach_; ++l) s += weights_[k + l + 1] * y[2 * l];
       rho_bar_[k] = s * dz_;
     }
   } else {
@@ -183,6 +185,23 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
     }
   }
 
+  // The mirror base: cell k and the image of cell l (density rho_l, velocity -u_l, the same
+  // rho_bar) at distance (k + l + 1) dz; the reaction goes into the base.
+  const bool mirror = grid_.base == BaseTreatment::mirror;
+  if (mirror)
+    for (std::size_t k = 0; k <= reach_; ++k)
+      for (std::size_t l = 0; k + l + 1 <= reach_; ++l) {
+        const double weight = phi_[k] * phi_[l];
+        if (weight == 0.0) continue;
+        const double s = static_cast<double>(k + l + 1) * dz_;
+        double th;
+        if constexpr (density)
+          th = kernel_.theta(s, u_[k] + u_[l], rho_bar_[k], rho_bar_[l]);
+        else
+          th = kernel_.theta(s, u_[k] + u_[l], 0.0, 0.0);
+        force_[k] += y[2 * l] * dz_ * weight * th;
+      }
+
   // Slopes (MUSCL): minmod of rho and of the vacuum-safe u (continuous in the state); 0 in the
   // first and last cell.
   const bool muscl = grid_.reconstruction == Reconstruction::muscl;
@@ -213,6 +232,11 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
 
   // Faces: f between cells f - 1 and f; f = 0 the wall at z = 0, f = n the outflow at z = H.
   mass_flux_[0] = mom_flux_[0] = 0.0;
+  if (mirror) {  // the face z = 0 between cell 0 and its image (rho_0, -u_0): M = 0
+    double rr, ur;
+    right_state(0, rr, ur);
+    mom_flux_[0] = rr * std::max(-ur, 0.0) * (-ur) + rr * std::min(ur, 0.0) * ur;
+  }
   for (std::size_t f = 1; f < n_; ++f) {
     double rl, ul, rr, ur;
     left_state(f - 1, rl, ul);
@@ -232,7 +256,8 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
   const double inv_dz = 1.0 / dz_;
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k];
-    const double external = -g_ + wall_average(base, y, k, u_[k]).theta;
+    const double external =
+        mirror ? -g_ - base.acceleration : -g_ + wall_average(base, y, k, u_[k]).theta;
     ydot[2 * k] = (mass_flux_[k] - mass_flux_[k + 1]) * inv_dz;
     // Below the floor phi_k < 1 switches gravity and the base off (the interactions in F already
     // carry phi_k phi_l), so that q/rho stays bounded as rho -> 0 (see the header).
@@ -245,11 +270,17 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
 template <class K>
 NodeEnergies EulerianColumn<K>::energies(BaseMotion base, std::span<const double> y) const {
   NodeEnergies e;
+  const bool mirror = grid_.base == BaseTreatment::mirror;
   for (std::size_t k = 0; k < n_; ++k) {
     const double m = y[2 * k] * dz_, z = center(k);
     e.kinetic += 0.5 * y[2 * k + 1] * velocity(y, k) * dz_;
-    e.gravitational += m * g_ * z;
-    e.wall += m * wall_average(base, y, k, 0.0).potential;
+    if (mirror) {  // lab frame: u = u' + v_b, z = z' + z_b
+      e.kinetic += y[2 * k + 1] * dz_ * base.velocity + 0.5 * m * base.velocity * base.velocity;
+      e.gravitational += m * g_ * (z + base.position);
+    } else {
+      e.gravitational += m * g_ * z;
+      e.wall += m * wall_average(base, y, k, 0.0).potential;
+    }
   }
   if constexpr (K::kind == KernelKind::density) {
     smooth(y);
@@ -264,6 +295,10 @@ NodeEnergies EulerianColumn<K>::energies(BaseMotion base, std::span<const double
       for (std::size_t j = 1; j <= reach_ && k + j < n_; ++j)
         e.interaction +=
             mk * y[2 * (k + j)] * dz_ * kernel_.pair_potential(static_cast<double>(j) * dz_);
+      if (mirror)  // half the energy of each cell-image pair
+        for (std::size_t l = 0; k + l + 1 <= reach_; ++l)
+          e.interaction += 0.5 * mk * y[2 * l] * dz_ *
+                           kernel_.pair_potential(static_cast<double>(k + l + 1) * dz_);
     }
   }
   return e;
@@ -281,6 +316,7 @@ double EulerianColumn<K>::kernel_power(std::span<const double> y) const {
 template <class K>
 double EulerianColumn<K>::wall_power(BaseMotion base, std::span<const double> y) const {
   double p = 0.0;
+  if (grid_.base == BaseTreatment::mirror) return std::nan("");
   for (std::size_t k = 0; k < n_; ++k) {
     const double u = velocity(y, k);
     p += y[2 * k] * dz_ * u * wall_average(base, y, k, u).theta;

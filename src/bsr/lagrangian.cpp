@@ -10,21 +10,30 @@ namespace tapdecay::bsr {
 
 template <class K>
 LagrangianColumn<K>::LagrangianColumn(K kernel, WallKernel wall, std::size_t nodes,
-                                      double total_mass, double gravity)
+                                      double total_mass, double gravity, BaseTreatment base)
     : kernel_(std::move(kernel)),
       wall_(std::move(wall)),
       n_(nodes),
       m_(total_mass / static_cast<double>(nodes)),
       g_(gravity),
       radius_(kernel_.capabilities().radius),
+      base_(base),
       rho_(nodes) {}
 
 template <class K>
-void LagrangianColumn<K>::smoothed_density(std::span<const double> y,
+void LagrangianColumn<K>::smoothed_density(BaseMotion base, std::span<const double> y,
                                            std::vector<double>& rho) const {
-  // rho_bar_i = sum_j m_j W(z_i - z_j), the node itself included (W(0) m_i).
+  // rho_bar_i = sum_j m_j W(z_i - z_j), the node itself included (W(0) m_i); with the mirror base
+  // also the images, sum_j m_j W(z_i + z_j - 2 z_b).
   if constexpr (K::kind == KernelKind::density) {
     for (std::size_t i = 0; i < n_; ++i) rho[i] = m_ * kernel_.weight(0.0);
+    if (base_ == BaseTreatment::mirror)
+      for (std::size_t i = 0; i < n_ && y[2 * i] - base.position < radius_; ++i)
+        for (std::size_t j = 0; j < n_; ++j) {
+          const double s = y[2 * i] + y[2 * j] - 2.0 * base.position;
+          if (s >= radius_) break;
+          rho[i] += m_ * kernel_.weight(s);
+        }
     for (std::size_t i = 0; i < n_; ++i) {
       for (std::size_t j = i + 1; j < n_; ++j) {
         const double s = y[2 * j] - y[2 * i];
@@ -35,6 +44,7 @@ void LagrangianColumn<K>::smoothed_density(std::span<const double> y,
       }
     }
   } else {
+    (void)base;
     (void)y;
     (void)rho;
   }
@@ -52,11 +62,28 @@ int LagrangianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
       return 1;
     }
   constexpr bool density = K::kind == KernelKind::density;
-  if constexpr (density) smoothed_density(y, rho_);
+  if constexpr (density) smoothed_density(base, y, rho_);
+  const bool mirror = base_ == BaseTreatment::mirror;
   for (std::size_t i = 0; i < n_; ++i) {
     ydot[2 * i] = y[2 * i + 1];
-    ydot[2 * i + 1] = -g_ + wall_.theta(y[2 * i] - base.position, y[2 * i + 1] - base.velocity);
+    ydot[2 * i + 1] =
+        -g_ + (mirror ? 0.0 : wall_.theta(y[2 * i] - base.position, y[2 * i + 1] - base.velocity));
   }
+  // The base as a mirror: node i and the image of node j (at 2 z_b - z_j, velocity 2 v_b - u_j,
+  // the same rho_bar); the reaction goes into the base.
+  if (mirror)
+    for (std::size_t i = 0; i < n_ && y[2 * i] - base.position < radius_; ++i)
+      for (std::size_t j = 0; j < n_; ++j) {
+        const double s = y[2 * i] + y[2 * j] - 2.0 * base.position;  // z_i - z_image > 0
+        if (s >= radius_) break;
+        const double w = y[2 * i + 1] + y[2 * j + 1] - 2.0 * base.velocity;
+        double th;
+        if constexpr (density)
+          th = kernel_.theta(s, w, rho_[i], rho_[j]);
+        else
+          th = s > 0.0 ? kernel_.theta(s, w, 0.0, 0.0) : 0.0;
+        ydot[2 * i + 1] += m_ * th;
+      }
   // Pairs within the support, each once: Theta_ij = -Theta_ji (Newton's third law, equal masses).
   for (std::size_t i = 0; i < n_; ++i) {
     for (std::size_t j = i + 1; j < n_; ++j) {
@@ -82,10 +109,10 @@ NodeEnergies LagrangianColumn<K>::energies(BaseMotion base, std::span<const doub
     const double z = y[2 * i], u = y[2 * i + 1];
     e.kinetic += 0.5 * m_ * u * u;
     e.gravitational += m_ * g_ * z;
-    e.wall += m_ * wall_.potential(z - base.position);
+    if (base_ == BaseTreatment::wall_kernel) e.wall += m_ * wall_.potential(z - base.position);
   }
   if constexpr (K::kind == KernelKind::density) {
-    smoothed_density(y, rho_);
+    smoothed_density(base, y, rho_);
     for (std::size_t i = 0; i < n_; ++i) e.interaction += m_ * kernel_.internal_energy(rho_[i]);
   } else {
     for (std::size_t i = 0; i < n_; ++i)
@@ -94,14 +121,24 @@ NodeEnergies LagrangianColumn<K>::energies(BaseMotion base, std::span<const doub
         if (s >= radius_) break;
         e.interaction += m_ * m_ * kernel_.pair_potential(s);
       }
+    // With the mirror base, half the energy of every node-image pair (the images' half is the
+    // mirror system's): its gradient is the image force of rhs().
+    if (base_ == BaseTreatment::mirror)
+      for (std::size_t i = 0; i < n_; ++i)
+        for (std::size_t j = 0; j < n_; ++j) {
+          const double s = y[2 * i] + y[2 * j] - 2.0 * base.position;
+          if (s >= radius_) break;
+          if (s > 0.0) e.interaction += 0.5 * m_ * m_ * kernel_.pair_potential(s);
+        }
   }
   return e;
 }
 
 template <class K>
 double LagrangianColumn<K>::power(BaseMotion base, std::span<const double> y) const {
+  if (base_ == BaseTreatment::mirror) return std::nan("");
   constexpr bool density = K::kind == KernelKind::density;
-  if constexpr (density) smoothed_density(y, rho_);
+  if constexpr (density) smoothed_density(base, y, rho_);
   double p = 0.0;
   for (std::size_t i = 0; i < n_; ++i) {
     const double h = y[2 * i] - base.position, u = y[2 * i + 1];

@@ -51,7 +51,9 @@ class LagrangianModel {
   LagrangianModel(const K& kernel, const BsrSettings& s, const Material& mat)
       : col_(kernel, make_wall_kernel(mat, s.wall_overrides),
              static_cast<std::size_t>(s.n_particles * s.nodes_per_particle),
-             mat.mass * s.n_particles, s.gravity),
+             mat.mass * s.n_particles, s.gravity, s.base),
+        base_(s.base),
+        reach_(kernel.capabilities().radius),
         wall_(make_wall_kernel(mat, s.wall_overrides)),
         n_(col_.nodes()) {
     const double h0 = mat.diameter / s.nodes_per_particle;
@@ -83,7 +85,9 @@ class LagrangianModel {
   // and crossing nodes from 3 per particle on).
   std::vector<double> initial_state() const {
     std::vector<double> y(size(), 0.0);
-    const double bottom = K::kind == KernelKind::density ? wall_.support() : 0.5 * spacing_;
+    const double bottom = K::kind == KernelKind::density && base_ == BaseTreatment::wall_kernel
+                              ? wall_.support()
+                              : 0.5 * spacing_;
     for (std::size_t i = 0; i < n_; ++i) y[2 * i] = bottom + static_cast<double>(i) * spacing_;
     return y;
   }
@@ -97,9 +101,13 @@ class LagrangianModel {
   NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
     return col_.energies(b, y);
   }
-  double z_cm(std::span<const double> y) const { return mean(y, 0); }
-  double v_cm(std::span<const double> y) const { return mean(y, 1); }
+  double z_cm(BaseMotion, std::span<const double> y) const { return mean(y, 0); }
+  double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
+  // The lab frame throughout.
+  void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
   bool on_base(BaseMotion b, std::span<const double> y) const {
+    // The mirror acts on a node within half the kernel's reach (it meets its own image).
+    if (base_ == BaseTreatment::mirror) return y[0] - b.position < 0.5 * reach_;
     return y[0] - b.position < wall_.support();
   }
   // Top node - bottom node + one close-packed spacing.
@@ -125,6 +133,8 @@ class LagrangianModel {
     return a / static_cast<double>(n_);
   }
   LagrangianColumn<K> col_;
+  BaseTreatment base_;
+  double reach_;
   WallKernel wall_;
   std::size_t n_;
   double spacing_ = 0.0;
@@ -150,7 +160,10 @@ class EulerianModel {
         mass_(mat.mass * s.n_particles),
         rho_c_(onset_density(kernel, mat)),
         length_(s.n_particles * mat.diameter) {
-    const double top = wall_.support() + length_ * lattice_factor(kernel, col_.cell_width());
+    mirror_ = s.base == BaseTreatment::mirror;
+    reach_ = kernel.capabilities().radius;
+    const double top =
+        (mirror_ ? 0.0 : wall_.support()) + length_ * lattice_factor(kernel, col_.cell_width());
     if (top + tap.max_position() >= col_.height())
       throw InputError({"bsr.grid_height_over_d: the grid (" + std::to_string(col_.height()) +
                         " m) must be taller than the column and the tap's stroke (" +
@@ -163,7 +176,7 @@ class EulerianModel {
   // same column as the Lagrangian nodes' (partly filled end cells hold the exact mass N m).
   std::vector<double> initial_state() const {
     std::vector<double> y(size(), 0.0);
-    const double dz = col_.cell_width(), bottom = wall_.support();
+    const double dz = col_.cell_width(), bottom = mirror_ ? 0.0 : wall_.support();
     const double top = bottom + mass_ / fill_;
     for (std::size_t k = 0; k < col_.cells(); ++k) {
       const double a = std::max(static_cast<double>(k) * dz, bottom);
@@ -187,9 +200,22 @@ class EulerianModel {
   NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
     return col_.energies(b, y);
   }
-  double z_cm(std::span<const double> y) const { return col_.center_of_mass(y); }
-  double v_cm(std::span<const double> y) const { return col_.momentum(y) / col_.total_mass(y); }
+  // With the mirror base the grid moves with the base: lab-frame centre of mass.
+  double z_cm(BaseMotion b, std::span<const double> y) const {
+    return col_.center_of_mass(y) + (mirror_ ? b.position : 0.0);
+  }
+  double v_cm(BaseMotion b, std::span<const double> y) const {
+    return col_.momentum(y) / col_.total_mass(y) + (mirror_ ? b.velocity : 0.0);
+  }
+  // Where the base's velocity jumps (t = 0, the end of the tap) the base-frame momenta shift:
+  // u' = u - v_b with u continuous.
+  void change_frame(std::vector<double>& y, BaseMotion from, BaseMotion to) const {
+    if (!mirror_) return;
+    for (std::size_t k = 0; k < col_.cells(); ++k)
+      y[2 * k + 1] += y[2 * k] * (from.velocity - to.velocity);
+  }
   bool on_base(BaseMotion b, std::span<const double> y) const {
+    if (mirror_) return bottom(y) < 0.5 * reach_;
     return bottom(y) - b.position < wall_.support();
   }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
@@ -219,6 +245,7 @@ class EulerianModel {
     g.height = static_cast<double>(g.cells) * dz;  // dz exactly d / cells per particle
     g.reconstruction = s.reconstruction;
     g.vacuum_density = default_vacuum_density(mat);
+    g.base = s.base;
     return g;
   }
   // Where the material of the lowest (highest) occupied cell ends, packed against its neighbour
@@ -245,7 +272,8 @@ class EulerianModel {
   }
   EulerianColumn<K> col_;
   WallKernel wall_;
-  double mass_, rho_c_, length_, fill_ = 0.0;
+  double mass_, rho_c_, length_, fill_ = 0.0, reach_ = 0.0;
+  bool mirror_ = false;
 };
 
 std::string mass_lost_message(const char* phase, double t, double lost, double top) {
@@ -327,10 +355,16 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
   r.e0 = 0.5 * total_mass * r.v_peak * r.v_peak;
   const double threshold = s.rest_threshold * r.e0;
   if (tap.initial_bed_velocity() != 0.0) model.set_uniform_velocity(y, tap.initial_bed_velocity());
-  auto base_at = [&](double t) {
-    if (t > tap.end_time()) return BaseMotion{tap.position(tap.end_time() + 1.0), 0.0};
-    return BaseMotion{tap.position(t), tap.velocity(t)};
+  // The base during the tap (segment 0) and after it (segment 1); at t_end both are valid: the
+  // velocity jumps there and CVODE restarts.
+  auto base_in = [&](int segment, double t) {
+    if (segment > 0 || t > tap.end_time())
+      return BaseMotion{tap.position(tap.end_time() + 1.0), 0.0, 0.0};
+    return BaseMotion{tap.position(t), tap.velocity(t), tap.acceleration(t)};
   };
+  int segment = 0;
+  auto base_at = [&](double t) { return base_in(segment, t); };
+  model.change_frame(y, rest_base, base_at(0.0));
   model.configure(opt, y);
   const bool budget = !std::isnan(model.power(base_at(0.0), y));
   std::vector<double> scratch(n);
@@ -350,6 +384,10 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
   segments.push_back(s.max_time);
   for (double seg_end : segments) {
     if (r.at_rest) break;
+    if (seg_end != segments.front()) {
+      model.change_frame(y, base_in(0, t), base_in(1, t));
+      segment = 1;
+    }
     Cvode* self = nullptr;
     Cvode cv(
         n,
@@ -391,7 +429,7 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
         r.energy_budget_residual =
             std::max(r.energy_budget_residual, std::abs(en.total() - e_start - work) / r.e0);
       first = false;
-      const double zc = model.z_cm(y), vc = model.v_cm(y);
+      const double zc = model.z_cm(b, y), vc = model.v_cm(b, y);
       const bool contact_now = model.on_base(b, y);
       if (on_base && !contact_now && (t <= t_end || !launched)) {
         r.launch_velocity = vc;

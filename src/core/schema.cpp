@@ -98,16 +98,20 @@ std::vector<KeySpec> make_schema() {
              "Interaction kernel Theta of Eq. 16 (docs/bsr.md)."),
       choice("bsr.discretisation", "lagrangian", {"lagrangian", "eulerian"},
              "Lagrangian mass-coordinate nodes or the Eulerian finite-volume grid (docs/bsr.md)."),
-      text(
-          "bsr.kernel_parameters", "",
-          "Kernel parameters overriding the defaults derived from the contact keys, as "
-          "\"name = value, ...\" (each kernel's parameter names: docs/bsr.md)."),
+      text("bsr.kernel_parameters", "",
+           "Kernel parameters overriding the defaults derived from the contact keys, as "
+           "\"name = value, ...\" (each kernel's parameter names: docs/bsr.md)."),
       text("bsr.wall_parameters", "",
            "Base (wall kernel) parameters as \"name = value, ...\": stiffness, damping, "
            "contact_distance, mass."),
       integer("bsr.nodes_per_particle", 1, 1, 1000,
               "Lagrangian nodes (or Eulerian cells) per particle length; 1 node with pure_bsr is "
               "the DEM's equation of motion."),
+      choice(
+          "bsr.base", "wall_kernel", {"wall_kernel", "mirror"},
+          "The base: the DEM's wall law as a kernel at z_b(t), or a mirror (the material's image "
+          "below the base enters the kernel; eps_w = eps; the Eulerian grid then moves with the "
+          "base). docs/bsr.md."),
       choice("bsr.reconstruction", "muscl", {"first_order", "muscl"},
              "Eulerian grid: piecewise-constant cells or minmod-limited linear reconstruction."),
       real("bsr.grid_height_over_d", 0.0, 0.0, 1e6, false, false, "d",

@@ -18,6 +18,9 @@ double HalfSine::position(double t) const {
 double HalfSine::velocity(double t) const {
   return (t < 0.0 || t > end_time()) ? 0.0 : amplitude_ * omega_ * std::cos(omega_ * t);
 }
+double HalfSine::acceleration(double t) const {
+  return (t < 0.0 || t > end_time()) ? 0.0 : -amplitude_ * omega_ * omega_ * std::sin(omega_ * t);
+}
 double HalfSine::peak_velocity() const {
   return amplitude_ * omega_;
 }
@@ -32,6 +35,10 @@ double RaisedCosine::position(double t) const {
 }
 double RaisedCosine::velocity(double t) const {
   return (t < 0.0 || t > end_time()) ? 0.0 : 0.5 * amplitude_ * omega_ * std::sin(omega_ * t);
+}
+double RaisedCosine::acceleration(double t) const {
+  return (t < 0.0 || t > end_time()) ? 0.0
+                                     : 0.5 * amplitude_ * omega_ * omega_ * std::cos(omega_ * t);
 }
 double RaisedCosine::peak_velocity() const {
   return 0.5 * amplitude_ * omega_;

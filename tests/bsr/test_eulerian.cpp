@@ -548,6 +548,43 @@ TEST(BsrEulerian, TapProtocolRelaxesAndConservesMass) {
   for (const auto& x : r.series) EXPECT_TRUE(std::isfinite(x.energy)) << x.time;
 }
 
+// The same equations on both grids: with the mirror base (bsr.base = "mirror"; the Eulerian grid
+// moves with the base, lagrangian.hpp) E(t) of the tap agrees between the Lagrangian nodes and the
+// Eulerian cells at 8 per particle length (N = 3, eps = 0.9, A = d, density_aware). Measured:
+// 1e-4 at 2 and 5 ms, 2-4 % at 10-30 ms, where the Lagrangian grid itself moves by 2-3 % from 8
+// to 16 nodes per d.
+TEST(BsrEulerian, AgreesWithTheLagrangianGridOnATapWithTheMirrorBase) {
+  const Material m = steel(0.9);
+  auto energy = [&](Discretisation d) {
+    BsrSettings s;
+    s.kernel = "density_aware";
+    s.discretisation = d;
+    s.base = BaseTreatment::mirror;
+    s.n_particles = 3;
+    s.nodes_per_particle = 8;
+    s.max_time = 0.021;
+    s.sample_interval = 1e-4;
+    return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  };
+  const BsrResult l = energy(Discretisation::lagrangian), e = energy(Discretisation::eulerian);
+  auto at = [](const BsrResult& r, double t) {
+    for (std::size_t i = 1; i < r.series.size(); ++i)
+      if (r.series[i].time >= t) {
+        const auto &a = r.series[i - 1], &b = r.series[i];
+        return (a.energy + (b.energy - a.energy) * (t - a.time) / (b.time - a.time)) / r.e0;
+      }
+    return std::nan("");
+  };
+  for (auto [t, tol] : {std::pair{0.002, 2e-3}, {0.005, 2e-3}, {0.01, 0.06}, {0.02, 0.06}}) {
+    const double el = at(l, t), ee = at(e, t);
+    std::printf(
+        "[ measured ] mirror base, t = %.3f s: E/E0 lagrangian %.5g, eulerian %.5g (%+.2f %%)\n", t,
+        el, ee, 100.0 * (ee / el - 1.0));
+    EXPECT_NEAR(ee / el, 1.0, tol) << t;
+  }
+  EXPECT_NEAR(e.e_max / l.e_max, 1.0, 0.01);
+}
+
 // KNOWN BUG (issue #3, open): the Eulerian base is not energy-consistent. In the base's frame the
 // column's energy cannot grow, so its centre of mass leaves at most at 2 v_peak (the Lagrangian
 // passes the same check, test_lagrangian.cpp); measured here 2.71 v_peak and E_max = 7.8 E0 for

@@ -15,6 +15,7 @@
 #include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/physics.hpp"
+#include "tapdecay/core/tap.hpp"
 #include "tapdecay/dem/run.hpp"
 
 namespace tapdecay::bsr {
@@ -237,3 +238,24 @@ TEST(BsrLagrangian, LinearWavesFollowTheLatticeDispersionRelation) {
 
 }  // namespace
 }  // namespace tapdecay::bsr
+
+namespace tapdecay::core {
+namespace {
+
+// The base's acceleration (the Eulerian mirror frame's pseudo-force) is the derivative of its
+// velocity: central differences inside the tap, for every waveform.
+TEST(TapWaveform, AccelerationIsTheDerivativeOfTheVelocity) {
+  for (const char* name : {"half_sine", "raised_cosine", "launch_velocity"}) {
+    const auto w = make_waveform(name, 30.0, 0.005);
+    const double t_end = w->end_time();
+    for (int i = 1; i < 10; ++i) {
+      const double t = t_end * i / 10.0, e = 1e-7 * (t_end > 0 ? t_end : 1.0);
+      const double fd = (w->velocity(t + e) - w->velocity(t - e)) / (2 * e);
+      EXPECT_NEAR(w->acceleration(t), fd, 1e-6 * (1.0 + std::abs(fd))) << name << " t " << t;
+    }
+    EXPECT_EQ(w->acceleration(t_end + 1.0), 0.0) << name;
+  }
+}
+
+}  // namespace
+}  // namespace tapdecay::core

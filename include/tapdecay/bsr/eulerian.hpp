@@ -119,6 +119,13 @@ struct EulerianGrid {
   // rhs() refuses (recoverable) a state with some rho_k < -rho_vac; for runs without CVODE
   // constraints, with atol_rho << rho_vac (see the header).
   bool refuse_negative_density = false;
+  // wall_kernel: the grid is fixed in the lab and the base is the wall kernel at z_b(t) (the
+  // "The base" paragraph above). mirror: the grid moves with the base, z is the height above the
+  // base (cell k at (k + 1/2) dz above it), q = rho (u - v_b); the frame's pseudo-force -a_b joins
+  // gravity; the base is a mirror: the images of the cells below z = 0 enter rho_bar and the pair
+  // sum, and the face z = 0 reflects (zero mass flux, the mirror state's momentum flux).
+  // energies() then takes the base's state to return lab-frame energies.
+  BaseTreatment base = BaseTreatment::wall_kernel;
 };
 
 template <class K>

@@ -25,8 +25,15 @@
 namespace tapdecay::bsr {
 
 struct BaseMotion {
-  double position = 0.0, velocity = 0.0;
+  double position = 0.0, velocity = 0.0, acceleration = 0.0;
 };
+
+// How the base acts on the continuum (docs/bsr.md, "The base"):
+//   wall_kernel  the wall kernel Theta_w(z - z_b, u - v_b) per unit mass (the DEM's base law);
+//   mirror       the base is a mirror: the material's image below it (z -> 2 z_b - z,
+//                u -> 2 v_b - u) enters rho_bar and the pair sum, so the base pushes with the
+//                kernel's own pressure and viscosity (a DEM base with eps_w = eps).
+enum class BaseTreatment { wall_kernel, mirror };
 
 // Energies of a state, J: kinetic, gravitational (m g z), kernel potential and base potential.
 struct NodeEnergies {
@@ -37,7 +44,8 @@ struct NodeEnergies {
 template <class K>
 class LagrangianColumn {
  public:
-  LagrangianColumn(K kernel, WallKernel wall, std::size_t nodes, double total_mass, double gravity);
+  LagrangianColumn(K kernel, WallKernel wall, std::size_t nodes, double total_mass, double gravity,
+                   BaseTreatment base = BaseTreatment::wall_kernel);
 
   std::size_t nodes() const { return n_; }
   std::size_t size() const { return 2 * n_; }
@@ -52,18 +60,20 @@ class LagrangianColumn {
   //   P = sum_{i<j} m^2 w_ij Theta_v,ij + sum_i m [u_i Theta_w,v(h_i, u_i - v_b) + v_b
   //   Theta_w,c(h_i)]
   // (the kernel's dissipation, <= 0; the base's dashpot; the work of the moving base's spring).
+  // NaN with the mirror base (its work is not split out yet).
   double power(BaseMotion base, std::span<const double> y) const;
   // Half-width of the Jacobian's band for the current state (see the header comment).
   long band(std::span<const double> y) const;
   std::string last_failure() const { return failure_; }
 
  private:
-  void smoothed_density(std::span<const double> y, std::vector<double>& rho) const;
+  void smoothed_density(BaseMotion base, std::span<const double> y, std::vector<double>& rho) const;
 
   K kernel_;
   WallKernel wall_;
   std::size_t n_;
   double m_, g_, radius_;
+  BaseTreatment base_;
   mutable std::vector<double> rho_;
   mutable std::string failure_;
 };

@@ -31,6 +31,7 @@ struct BsrSettings {
   int n_particles = 10;
   int nodes_per_particle = 1;  // Lagrangian nodes, or Eulerian cells, per particle length d
   Reconstruction reconstruction = Reconstruction::muscl;  // Eulerian only
+  BaseTreatment base = BaseTreatment::wall_kernel;        // lagrangian.hpp
   double grid_height = 0.0;  // m, Eulerian only; 0: column + 1.5 x the apex of a 2 v_peak launch
   double gravity = 9.81;
   CvodeOptions cvode;                // band widths are set from the kernel's support

@@ -10,11 +10,12 @@ namespace tapdecay::core {
 class Waveform {
  public:
   virtual ~Waveform() = default;
-  virtual double position(double t) const = 0;  // z_b(t), m
-  virtual double velocity(double t) const = 0;  // dz_b/dt, m/s
-  virtual double end_time() const = 0;          // the base rests at position(end_time()) after it
-  virtual double peak_velocity() const = 0;     // v_peak, defines E0 = 1/2 M v_peak^2
-  virtual double max_position() const = 0;      // highest z_b during the tap (free-flight bound)
+  virtual double position(double t) const = 0;      // z_b(t), m
+  virtual double velocity(double t) const = 0;      // dz_b/dt, m/s
+  virtual double acceleration(double t) const = 0;  // d^2 z_b/dt^2 inside the tap, m/s^2
+  virtual double end_time() const = 0;       // the base rests at position(end_time()) after it
+  virtual double peak_velocity() const = 0;  // v_peak, defines E0 = 1/2 M v_peak^2
+  virtual double max_position() const = 0;   // highest z_b during the tap (free-flight bound)
   // Velocity every particle starts with at t = 0 (0 unless the waveform is a prescribed launch).
   virtual double initial_bed_velocity() const { return 0.0; }
 };
@@ -26,6 +27,7 @@ class HalfSine final : public Waveform {
   HalfSine(double frequency, double amplitude);
   double position(double t) const override;
   double velocity(double t) const override;
+  double acceleration(double t) const override;
   double end_time() const override;
   double peak_velocity() const override;
   double max_position() const override { return amplitude_; }
@@ -40,6 +42,7 @@ class RaisedCosine final : public Waveform {
   RaisedCosine(double frequency, double amplitude);
   double position(double t) const override;
   double velocity(double t) const override;
+  double acceleration(double t) const override;
   double end_time() const override;
   double peak_velocity() const override;
   double max_position() const override { return amplitude_; }
@@ -55,6 +58,7 @@ class LaunchVelocity final : public Waveform {
   LaunchVelocity(double frequency, double amplitude);
   double position(double) const override { return 0.0; }
   double velocity(double) const override { return 0.0; }
+  double acceleration(double) const override { return 0.0; }
   double end_time() const override { return 0.0; }
   double peak_velocity() const override { return v_peak_; }
   double max_position() const override { return 0.0; }
