@@ -17,6 +17,7 @@ option(TAPDECAY_BENCH "Build the benchmarks in bench/" ON)
 # Dependencies: all Debian 12 packages (scripts/install-deps.sh). Found even where not used yet, so
 # that a missing one fails at configure time, not in a later module.
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial sunmatrixband sunlinsolband sunlinsolspgmr)
 find_package(HDF5 REQUIRED COMPONENTS C)

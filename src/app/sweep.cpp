@@ -518,6 +518,9 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
         run = run.with("tap.amplitude_relative_shift",
                        point.real("tap.amplitude_relative_shift") +
                            static_cast<double>(m) * spec.perturbation);
+      // Multi-column scenes (issue #4): each member is also its own random packing.
+      if (members > 1 && run.string("scene.type") != "column1d")
+        run = run.with("packing.seed", run.integer("packing.seed") + static_cast<std::int64_t>(m));
       // Validates the combination (e.g. the stability limit) before anything runs.
       for (const auto& w : validate_case(run)) warnings.insert(w);
       SweepRunRow row;

@@ -39,12 +39,23 @@ std::vector<KeySpec> make_schema() {
   return {
       // scene: which system and which engine. slot2d/box3d (issue #4) and the continuum engine
       // (issue #3) add choices here.
-      choice("scene.type", "column1d", {"column1d"},
-             "The system: a 1D column of N spheres on a tapped base."),
+      choice("scene.type", "column1d", {"column1d", "slot2d", "box3d"},
+             "The system: column1d, a 1D column of N spheres on a tapped base; slot2d, a "
+             "quasi-2D slot of width L1 and depth d; box3d, a box of L1 x L2 with an open top "
+             "(keys scene.width_*, scene.lateral_boundary, walls.*, packing.*)."),
       choice("scene.engine", "dem", {"dem", "bsr"},
              "The engine: dem (particles) or bsr (the continuum BSR model, Eq. 16; docs/bsr.md)."),
       integer("scene.n_particles", 10, 1, 100000, "N, the number of particles."),
       real("scene.gravity", 9.81, 0.0, 1000.0, true, false, "m/s^2", "g, along -z."),
+      // Multi-column scenes (scene.type = slot2d or box3d, issue #4; column1d ignores these keys).
+      real("scene.width_x_over_d", 10.0, 1.0, 10000.0, false, false, "",
+           "L1/d, the box's width along x. With walls and L1, L2 < 2 d the box holds one column, "
+           "stacked as in column1d."),
+      real("scene.width_y_over_d", 10.0, 1.0, 10000.0, false, false, "",
+           "L2/d, the box's width along y (box3d; slot2d has L2 = d)."),
+      choice("scene.lateral_boundary", "walls", {"walls", "periodic"},
+             "Side walls at x = 0, L1 and y = 0, L2, or periodic in x and y (box3d; needs "
+             "L >= 3 (1 + skin) d)."),
 
       real("particles.diameter", 0.005, 0.0, 1.0, true, false, "m", "d, sphere diameter."),
       real("particles.density", 7850.0, 0.0, 1e5, true, false, "kg/m^3",
@@ -59,6 +70,12 @@ std::vector<KeySpec> make_schema() {
       boolean("contact.clip_attractive", false,
               "Clip the small attractive dashpot force at the end of a contact (the restitution "
               "formula assumes no clipping)."),
+      // Friction (slot2d, box3d; issue #4).
+      real("contact.friction", 0.0, 0.0, 10.0, false, false, "",
+           "mu, particle-particle Coulomb friction (Eq. 2, k_t = 2/7 k_n, zeta_t = zeta_n). With "
+           "every mu = 0 the engine runs without tangential history and rotation."),
+      real_from("contact.base_friction", "contact.friction", 0.0, 10.0, false, false, "",
+                "mu at the tapped base; defaults to contact.friction."),
 
       choice(
           "tap.waveform", "half_sine", {"half_sine", "raised_cosine", "launch_velocity"},
@@ -91,6 +108,25 @@ std::vector<KeySpec> make_schema() {
               "Run even if dt exceeds the stability limit of the contact stiffness (for tests)."),
       real("integrator.max_overlap_fraction", 0.5, 0.0, 2.0, true, false, "",
            "A run stops with a diagnostic if an overlap exceeds this fraction of d."),
+
+      // Side walls, packings, neighbour lists, threads (slot2d, box3d; issue #4).
+      real("walls.restitution", 1.0, 0.0, 1.0, true, false, "",
+           "eps_w of the four side walls (Eq. 3, 4 with m_ij = m); 1: elastic."),
+      real("walls.friction", 0.0, 0.0, 10.0, false, false, "",
+           "mu_w, Coulomb friction at the side walls; 0: frictionless."),
+      integer("packing.seed", 1, 0, 2147483647.0,
+              "Seed of the random deposition (a jittered lattice dropped under gravity); sweep "
+              "ensemble member k uses seed + k."),
+      real("packing.relax_damping", 20.0, 0.0, 1e6, false, false, "1/s",
+           "Viscous drag on every particle during the relaxation only (settles a deposited bed "
+           "sooner; off during the tap)."),
+      real("neighbour.skin_over_d", 0.1, 0.0, 1.0, true, false, "",
+           "Verlet skin in units of d; the list is rebuilt when a particle has moved half of it."),
+      integer("neighbour.sort_every", 20, 0, 1e6,
+              "Re-sort the particle arrays by linked cell every this many list builds (0: never)."),
+      integer("parallel.threads", 1, 0, 1024,
+              "OpenMP threads of one run's force loop (0: all cores). Results are identical bit "
+              "for bit for any number."),
 
       // The continuum engine (scene.engine = "bsr"); the contact keys above give its kernels'
       // defaults (docs/bsr.md).

@@ -1,5 +1,7 @@
 #include "tapdecay/dem/run.hpp"
 
+#include <omp.h>
+
 #include <sstream>
 
 #include "tapdecay/core/error.hpp"
@@ -43,6 +45,45 @@ DemParameters dem_parameters(const core::Case& c) {
   pr.trajectories = c.boolean("output.trajectories");
   pr.max_overlap = c.real("integrator.max_overlap_fraction") * p.diameter;
 
+  // Multi-column scenes (issue #4).
+  p.scene_type = c.string("scene.type");
+  if (p.scene_type != "column1d") {
+    BoxSpec& b = p.box;
+    b.n_particles = p.n_particles;
+    b.diameter = p.diameter;
+    b.mass = p.mass;
+    b.gravity = p.gravity;
+    b.law = p.law;
+    b.side = NormalContact::from_restitution(wall_reduced_mass(p.mass), c.real("walls.restitution"),
+                                             p.contact_time);
+    b.width_x = c.real("scene.width_x_over_d") * p.diameter;
+    b.width_y = p.scene_type == "slot2d" ? p.diameter : c.real("scene.width_y_over_d") * p.diameter;
+    b.periodic = c.string("scene.lateral_boundary") == "periodic";
+    b.friction = c.real("contact.friction");
+    b.base_friction = c.real("contact.base_friction");
+    b.side_friction = c.real("walls.friction");
+    b.skin = c.real("neighbour.skin_over_d") * p.diameter;
+    b.sort_every = static_cast<int>(c.integer("neighbour.sort_every"));
+    const auto threads = c.integer("parallel.threads");
+    b.threads = threads > 0 ? static_cast<int>(threads) : omp_get_num_procs();
+    b.seed = static_cast<std::uint64_t>(c.integer("packing.seed"));
+    b.relax_damping = c.real("packing.relax_damping");
+    std::vector<std::string> problems;
+    if (b.periodic && p.scene_type == "slot2d")
+      problems.push_back(
+          "scene.lateral_boundary = \"periodic\" is not available for scene.type = \"slot2d\" "
+          "(the slot's faces at y = 0, d are walls); use box3d with periodic boundaries");
+    const double min_width = 3.0 * (1.0 + c.real("neighbour.skin_over_d"));
+    if (b.periodic && !(p.scene_type == "slot2d"))
+      for (const char* key : {"scene.width_x_over_d", "scene.width_y_over_d"})
+        if (c.real(key) < min_width)
+          problems.push_back(std::string(key) + " = " + std::to_string(c.real(key)) +
+                             " is too narrow for periodic boundaries: allowed [" +
+                             std::to_string(min_width) +
+                             ", 10000] (3 (1 + neighbour.skin_over_d))");
+    if (!problems.empty()) throw InputError(problems);
+  }
+
   const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, make_scene(p));
   if (p.dt > limit && !p.allow_unstable) {
     std::ostringstream msg;
@@ -61,7 +102,11 @@ DemParameters dem_parameters(const core::Case& c) {
 }
 
 Scene make_scene(const DemParameters& p) {
-  return Column1D(p.n_particles, p.diameter, p.mass, p.gravity, p.law);
+  if (p.scene_type == "column1d")
+    return Column1D(p.n_particles, p.diameter, p.mass, p.gravity, p.law);
+  const BoxSpec& b = p.box;
+  if (b.friction > 0.0 || b.base_friction > 0.0 || b.side_friction > 0.0) return Box3D<true>(b);
+  return Box3D<false>(b);
 }
 
 TapResult run_dem(const DemParameters& p, Observer* observer) {

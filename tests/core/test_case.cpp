@@ -165,10 +165,11 @@ TEST(CaseRange, IntegerRangeAndNonFiniteReals) {
 }
 
 TEST(CaseChoice, ListsTheAllowedValues) {
-  const std::string p = problem("[scene]\ntype = \"box3d\"\n");
+  const std::string p = problem("[scene]\ntype = \"box4d\"\n");
   EXPECT_TRUE(contains(p, "scene.type"));
-  EXPECT_TRUE(contains(p, "box3d"));
+  EXPECT_TRUE(contains(p, "box4d"));
   EXPECT_TRUE(contains(p, "column1d"));
+  EXPECT_TRUE(contains(p, "slot2d, box3d"));
   const std::string w = problem("[tap]\nwaveform = \"square\"\n");
   for (const char* choice : {"half_sine", "raised_cosine", "launch_velocity"})
     EXPECT_TRUE(contains(w, choice));
@@ -189,7 +190,7 @@ TEST(CaseSyntax, TomlSyntaxErrorIsAnInputError) {
 TEST(CaseSyntax, EveryProblemIsReportedAtOnce) {
   const std::string toml =
       "[contact]\nrestitutin = 0.5\ncontact_time = -1.0\n"
-      "[scene]\nn_particles = 2.5\ntype = \"box3d\"\n";
+      "[scene]\nn_particles = 2.5\ntype = \"box4d\"\n";
   try {
     (void)Case::from_string(toml, "test.toml", {"tap.frequency=-3", "nonsense.key=1"});
     FAIL() << "loaded";
@@ -242,7 +243,7 @@ TEST(CaseSet, BadOverridesAreReported) {
   EXPECT_TRUE(contains(problem("", {"contact.restitution=2"}), allowed("contact.restitution")));
   // A bare word for a number key is a string, hence a type error, not a silent zero.
   EXPECT_TRUE(contains(problem("", {"contact.restitution=high"}), "expected a real number"));
-  EXPECT_TRUE(contains(problem("", {"scene.type=box3d"}), "column1d"));
+  EXPECT_TRUE(contains(problem("", {"scene.type=box4d"}), "column1d"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -390,7 +391,7 @@ TEST(CaseWith, ValidatesLikeASet) {
   EXPECT_EQ(c.with("scene.n_particles", Value{std::int64_t{3}}).integer("scene.n_particles"), 3);
   EXPECT_THROW((void)c.with("contact.restitution", Value{1.5}), InputError);
   EXPECT_THROW((void)c.with("scene.n_particles", Value{2.0}), InputError);
-  EXPECT_THROW((void)c.with("scene.type", Value{std::string("box3d")}), InputError);
+  EXPECT_THROW((void)c.with("scene.type", Value{std::string("box4d")}), InputError);
   EXPECT_THROW((void)c.with("tap.waveform", Value{true}), InputError);
   try {
     (void)c.with("contact.restitutin", Value{0.5});

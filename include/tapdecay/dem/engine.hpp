@@ -131,6 +131,8 @@ class TapRun {
         break;
       }
     }
+    // Scenes that settle with an extra drag (random packings, box3d.hpp) switch it off here.
+    if constexpr (requires(Scene & x) { x.end_relaxation(); }) s_.end_relaxation();
     r_.relax_time = static_cast<double>(r_.relax_steps) * p_.dt;
     s_.sums(sum_v2, sum_z, sum_v);
     r_.rest_kinetic = 0.5 * s_.mass() * sum_v2;

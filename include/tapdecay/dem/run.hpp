@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tapdecay/core/case.hpp"
+#include "tapdecay/dem/box3d.hpp"
 #include "tapdecay/dem/column1d.hpp"
 #include "tapdecay/dem/engine.hpp"
 
@@ -24,12 +25,16 @@ struct DemParameters {
   std::string waveform;
   bool allow_unstable;
   std::vector<std::string> warnings;  // accepted but questionable settings, for the user
+  // Multi-column scenes (slot2d, box3d).
+  std::string scene_type = "column1d";
+  BoxSpec box;
 };
 
 // Reads and cross-checks the parameters (dt against the stability limit). Throws InputError.
 DemParameters dem_parameters(const core::Case& c);
 
-using Scene = std::variant<Column1D>;
+// Box3D<true>: with friction (some mu > 0); Box3D<false>: without history and rotation.
+using Scene = std::variant<Column1D, Box3D<false>, Box3D<true>>;
 Scene make_scene(const DemParameters& p);
 
 // Runs relaxation and tap of the case's scene.

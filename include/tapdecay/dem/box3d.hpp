@@ -1,0 +1,147 @@
+// The multi-column scenes (issue #4): spheres in a box of L1 x L2 footprint with an open top and a
+// tapped base; side walls or periodic lateral boundaries. slot2d is this box with L2 = d. It is a
+// scene policy of the one DEM loop (engine.hpp), like Column1D.
+//
+// Data layout and parallelism: particle data are structure-of-arrays, re-sorted by linked cell
+// every few neighbour-list builds. Pairs come from linked cells into a half Verlet list with a
+// skin, rebuilt when a particle has moved more than half the skin. The force loop is deterministic
+// for any thread count: each pair's force is computed once into its own slot, then every particle
+// gathers its pairs in a fixed order (own pairs, then incoming pairs, in list order); sums over
+// particles or pairs are taken in fixed chunks combined in chunk order.
+//
+// Friction = false compiles the engine without tangential history and rotation (mu = 0 costs
+// nothing). Friction = true adds Eq. 2: a tangential spring on the elastic tangential displacement
+// with k_t = 2/7 k_n and a dashpot zeta_t = zeta_n, the spring truncated at the Coulomb limit
+// mu |f_n|; torques and rotation with I = 2/5 m r^2.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "tapdecay/core/physics.hpp"
+#include "tapdecay/dem/column1d.hpp"
+
+namespace tapdecay::dem {
+
+struct BoxSpec {
+  int n_particles = 1;
+  double diameter = 0.0, mass = 0.0, gravity = 0.0;
+  LinearSpringDashpot law;              // pair and base normal contacts (Eq. 1, 3, 4)
+  NormalContact side;                   // side walls, from m_ij = m and the side walls' restitution
+  double width_x = 0.0, width_y = 0.0;  // L1, L2, m
+  bool periodic = false;                // lateral boundaries periodic instead of walls
+  double friction = 0.0;                // mu, particle-particle
+  double base_friction = 0.0;           // mu at the base
+  double side_friction = 0.0;           // mu_w at the side walls
+  double skin = 0.0;                    // Verlet skin, m
+  int sort_every = 20;                  // re-sort by cell every this many list builds (0: never)
+  int threads = 1;
+  std::uint64_t seed = 1;      // random deposition
+  double relax_damping = 0.0;  // 1/s, viscous drag on every particle during the relaxation only
+  double lattice_gap = 0.1;    // deposition lattice spacing is (1 + gap) d
+};
+
+// The footprint holds one column only (L1, L2 < 2d, walls): particles are stacked exactly as in
+// Column1D, so that the box reproduces the 1D engine.
+inline bool single_column(const BoxSpec& s) {
+  return !s.periodic && s.width_x < 2.0 * s.diameter && s.width_y < 2.0 * s.diameter;
+}
+
+template <bool Friction>
+class Box3D {
+ public:
+  static constexpr bool supports_free_flight = false;
+  static constexpr bool has_friction = Friction;
+  // Walls a particle can touch, each with its own history: base, x = 0, x = L1, y = 0, y = L2.
+  static constexpr int kWalls = 5;
+
+  explicit Box3D(const BoxSpec& spec);
+
+  std::size_t size() const { return x_.size(); }
+  double mass() const { return mass_; }
+  double total_mass() const { return mass_ * static_cast<double>(x_.size()); }
+  double diameter() const { return diameter_; }
+  double gravity() const { return g_; }
+  const BoxSpec& spec() const { return spec_; }
+
+  // Single column: the static equilibrium of Column1D. Otherwise a seeded random deposition (a
+  // jittered lattice above the base, at rest) that the relaxation lets fall and settle.
+  void place_at_equilibrium();
+  void place_touching();
+  void set_velocities(double v_z);
+  // Called by the loop when the relaxation ends: the relaxation drag is switched off.
+  void end_relaxation() { relaxing_ = false; }
+
+  // Velocity-Verlet pieces (engine.hpp). The dashpots see the half-step velocities.
+  void kick_drift(double half_dt, double dt);
+  ContactSweep compute_forces(const BaseState& base);
+  // sum_v2 includes the rotation as (I/m) |omega|^2, so that 1/2 m sum_v2 is the kinetic energy.
+  void kick(double half_dt, double& sum_v2, double& sum_z, double& sum_v);
+  void sums(double& sum_v2, double& sum_z, double& sum_v) const;
+
+  double stability_limit() const;
+  std::string diagnose(double max_overlap) const;
+  std::string describe_contact(int index) const;
+
+  // z and v_z of every particle in the order of creation (the arrays are re-sorted internally).
+  const std::vector<double>& z() const;
+  const std::vector<double>& v() const;
+
+  // Direct access for tests and diagnostics, in the current (sorted) order; id() maps back.
+  struct State {
+    std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz;
+  };
+  State state_by_id() const;
+  void set_state_by_id(const State& s);
+  const std::vector<std::int32_t>& id() const { return id_; }
+  std::int64_t list_builds() const { return builds_; }
+  std::size_t pair_count() const { return pi_.size(); }
+  // Tangential spring of the contact of particle `id` with wall w (0 base); zero when open.
+  std::array<double, 3> wall_spring(int particle_id, int wall) const;
+  // Number of pair contacts holding a non-zero tangential spring.
+  int pairs_with_history() const;
+
+ private:
+  void build_list();
+  void sort_by_cell();
+  void cell_grid();
+  int cell_of(double x, double y, double z) const;
+
+  BoxSpec spec_;
+  double diameter_, radius_, mass_, g_, inertia_over_m_;
+  NormalContact pair_t_, base_t_, side_t_;  // tangential k_t = 2/7 k_n, zeta_t = zeta_n
+
+  // Particles (structure of arrays).
+  std::vector<double> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_;
+  std::vector<double> wx_, wy_, wz_, alx_, aly_, alz_;  // omega and its derivative (Friction)
+  std::vector<double> x0_, y0_, z0_;                    // positions at the last list build
+  std::vector<std::int32_t> id_;
+  std::vector<std::uint8_t> wall_touch_;  // kWalls per particle
+  std::vector<double> wall_xi_;           // 3 kWalls per particle (Friction)
+
+  // Half neighbour list: pair k = (pi_[k], pj_[k]), pi_ < pj_, sorted by pi_; own_[i] .. own_[i+1]
+  // are i's own pairs, in_[in_begin_[i] ..] the pairs in which i is the second particle.
+  std::vector<std::int32_t> pi_, pj_, own_, in_begin_, in_;
+  std::vector<std::uint8_t> touch_;
+  std::vector<double> fx_, fy_, fz_;     // force on pi_ (minus on pj_)
+  std::vector<double> tx_, ty_, tz_;     // torque on both (Friction)
+  std::vector<double> xix_, xiy_, xiz_;  // tangential elastic displacement (Friction)
+
+  // Linked cells.
+  int ncx_ = 1, ncy_ = 1, ncz_ = 1;
+  double cwx_ = 1, cwy_ = 1, cwz_ = 1, zlo_ = 0;
+  std::vector<std::int32_t> cell_start_, cell_list_;
+
+  bool need_build_ = true, relaxing_ = true;
+  double dt_ = 0.0;
+  std::int64_t builds_ = 0;
+  mutable std::vector<double> z_by_id_, v_by_id_;
+  std::vector<double> partial_;  // per-chunk partial sums
+};
+
+extern template class Box3D<false>;
+extern template class Box3D<true>;
+
+}  // namespace tapdecay::dem
