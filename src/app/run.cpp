@@ -29,7 +29,8 @@ std::string utc_now() {
 // Streams the samples of a run into chunked datasets of /series (and /trajectories) while it runs.
 class SeriesWriter final : public dem::Observer {
  public:
-  SeriesWriter(io::File& f, int n, bool trajectories, dem::Observer* forward)
+  SeriesWriter(io::File& f, int n, bool trajectories, dem::Observer* forward,
+               bool multi_column = false)
       : series_(f.create_group("series")),
         time_(series_, "time"),
         energy_(series_, "energy"),
@@ -42,6 +43,7 @@ class SeriesWriter final : public dem::Observer {
         n_(n),
         forward_(forward) {
     if (trajectories) traj_ = std::make_unique<io::Group>(f.create_group("trajectories"));
+    if (multi_column) multi_ = std::make_unique<MultiColumn>(series_);
   }
   void sample(const dem::Sample& s) override {
     time_.push(s.time);
@@ -56,6 +58,7 @@ class SeriesWriter final : public dem::Observer {
       z_.insert(z_.end(), s.z->begin(), s.z->end());
       v_.insert(v_.end(), s.v->begin(), s.v->end());
     }
+    if (multi_) multi_->sample(s, n_);
     if (forward_) forward_->sample(s);
   }
   void progress(double t, double e, double thr) override {
@@ -64,6 +67,7 @@ class SeriesWriter final : public dem::Observer {
   void finish() {
     time_.flush(), energy_.flush(), kinetic_.flush(), grav_.flush(), elastic_.flush();
     zcm_.flush(), vcm_.flush(), contacts_.flush();
+    if (multi_) multi_->finish(series_);
     if (traj_) {
       const std::size_t rows = z_.size() / static_cast<std::size_t>(n_);
       traj_->write_matrix("z", rows, static_cast<std::size_t>(n_), z_);
@@ -79,6 +83,50 @@ class SeriesWriter final : public dem::Observer {
   std::vector<double> z_, v_;
   int n_;
   dem::Observer* forward_;
+
+  // Slot and box scenes (issue #4): temperatures, collision counts and rates, packing fraction
+  // and its z profile (docs/output.md).
+  struct MultiColumn {
+    explicit MultiColumn(io::Group& g)
+        : tx(g, "temperature_x"),
+          ty(g, "temperature_y"),
+          tz(g, "temperature_z"),
+          aniso(g, "anisotropy"),
+          cpp(g, "collisions_pp"),
+          cpw(g, "collisions_pw"),
+          zpp(g, "rate_pp"),
+          zpw(g, "rate_pw"),
+          phi(g, "packing_fraction") {}
+    void sample(const dem::Sample& s, int n) {
+      tx.push(s.temperature_x), ty.push(s.temperature_y), tz.push(s.temperature_z);
+      aniso.push(s.temperature_z / s.temperature_x);
+      cpp.push(static_cast<double>(s.collisions_pp));
+      cpw.push(static_cast<double>(s.collisions_pw));
+      // Collisions per particle per second over the interval since the previous sample.
+      const double span = static_cast<double>(n) * (s.time - last_t);
+      const bool first = rows == 0;
+      zpp.push(first ? std::nan("") : static_cast<double>(s.collisions_pp - last_pp) / span);
+      zpw.push(first ? std::nan("") : static_cast<double>(s.collisions_pw - last_pw) / span);
+      last_t = s.time, last_pp = s.collisions_pp, last_pw = s.collisions_pw;
+      phi.push(s.packing_fraction);
+      if (s.packing_profile) {
+        cols = s.packing_profile->size();
+        profile.insert(profile.end(), s.packing_profile->begin(), s.packing_profile->end());
+      }
+      ++rows;
+    }
+    void finish(io::Group& g) {
+      tx.flush(), ty.flush(), tz.flush(), aniso.flush(), cpp.flush(), cpw.flush();
+      zpp.flush(), zpw.flush(), phi.flush();
+      if (cols > 0) g.write_matrix("packing_profile", rows, cols, profile);
+    }
+    io::Appender<double> tx, ty, tz, aniso, cpp, cpw, zpp, zpw, phi;
+    std::vector<double> profile;
+    std::size_t rows = 0, cols = 0;
+    double last_t = 0.0;
+    std::int64_t last_pp = 0, last_pw = 0;
+  };
+  std::unique_ptr<MultiColumn> multi_;
 };
 
 // The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as printed,
@@ -344,7 +392,8 @@ RunRecord run_case(const core::Case& c, const RunOptions& options) {
     rec = make_record(c, p, r);
   } else {
     write_run_file(options.file, c, [&](io::File& f) {
-      SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress);
+      SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress,
+                          p.scene_type != "column1d");
       const dem::TapResult r = dem::run_dem(p, &writer);
       writer.finish();
       rec = make_record(c, p, r);

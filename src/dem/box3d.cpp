@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 namespace tapdecay::dem {
@@ -486,9 +487,11 @@ void Box3D<F>::build_list() {
   });
   // Contact history carried over from the previous list.
   touch_.assign(np, 0);
-  for (auto* a : {&fx_, &fy_, &fz_}) a->assign(np, 0.0);
-  if constexpr (F)
-    for (auto* a : {&xix_, &xiy_, &xiz_, &tx_, &ty_, &tz_}) a->assign(np, 0.0);
+  pf_.assign(3 * np, 0.0);
+  if constexpr (F) {
+    for (auto* a : {&xix_, &xiy_, &xiz_}) a->assign(np, 0.0);
+    pt_.assign(3 * np, 0.0);
+  }
   if (!open.empty())
     for_chunks(spec_.threads, np, [&](std::size_t, std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
@@ -548,11 +551,12 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
       }
       const double rr = dx * dx + dy * dy + dz * dz;
       if (rr >= d2) {
-        touch_[k] = 0;
-        fx_[k] = fy_[k] = fz_[k] = 0.0;
-        if constexpr (F) {
-          xix_[k] = xiy_[k] = xiz_[k] = 0.0;  // history is dropped when the contact opens
-          tx_[k] = ty_[k] = tz_[k] = 0.0;
+        // An open pair holds zero force (and no history: dropped when the contact opens).
+        if (touch_[k]) {
+          touch_[k] = 0;
+          pf_[3 * k] = pf_[3 * k + 1] = pf_[3 * k + 2] = 0.0;
+          if constexpr (F)
+            xix_[k] = xiy_[k] = xiz_[k] = pt_[3 * k] = pt_[3 * k + 1] = pt_[3 * k + 2] = 0.0;
         }
         continue;
       }
@@ -573,11 +577,11 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
         fx += t.fx, fy += t.fy, fz += t.fz;
         acc.elastic += t.energy;
         // Torque on both spheres: (-r n) x f_t.
-        tx_[k] = -r * (ny * t.fz - nz * t.fy);
-        ty_[k] = -r * (nz * t.fx - nx * t.fz);
-        tz_[k] = -r * (nx * t.fy - ny * t.fx);
+        pt_[3 * k] = -r * (ny * t.fz - nz * t.fy);
+        pt_[3 * k + 1] = -r * (nz * t.fx - nx * t.fz);
+        pt_[3 * k + 2] = -r * (nx * t.fy - ny * t.fx);
       }
-      fx_[k] = fx, fy_[k] = fy, fz_[k] = fz;
+      pf_[3 * k] = fx, pf_[3 * k + 1] = fy, pf_[3 * k + 2] = fz;
       ++acc.active;
       acc.new_pair += touch_[k] == 0;
       touch_[k] = 1;
@@ -590,70 +594,77 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
   const double inv_m = 1.0 / mass_, inv_i = 1.0 / (inertia_over_m_ * mass_);
   const double drag = relaxing_ ? spec_.relax_damping : 0.0;
   std::vector<ChunkSweep> wc(chunks(n));
+  // Raw pointers: the compiler cannot otherwise keep them in registers across the stores below.
+  const double* const pf = pf_.data();
+  const double* const pt = F ? pt_.data() : nullptr;
+  const std::int32_t* const own = own_.data();
+  const std::int32_t* const in_begin = in_begin_.data();
+  const std::int32_t* const in = in_.data();
   auto particles = [&](std::size_t c, std::size_t b, std::size_t e) {
     ChunkSweep acc;
     for (std::size_t i = b; i < e; ++i) {
       double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
-      for (std::int32_t k = own_[i]; k < own_[i + 1]; ++k) {
-        fx += fx_[k], fy += fy_[k], fz += fz_[k];
-        if constexpr (F) tx += tx_[k], ty += ty_[k], tz += tz_[k];
+      for (std::int32_t k = own[i]; k < own[i + 1]; ++k) {
+        fx += pf[3 * k], fy += pf[3 * k + 1], fz += pf[3 * k + 2];
+        if constexpr (F) tx += pt[3 * k], ty += pt[3 * k + 1], tz += pt[3 * k + 2];
       }
-      for (std::int32_t q = in_begin_[i]; q < in_begin_[i + 1]; ++q) {
-        const std::int32_t k = in_[q];
-        fx -= fx_[k], fy -= fy_[k], fz -= fz_[k];
-        if constexpr (F) tx += tx_[k], ty += ty_[k], tz += tz_[k];
+      for (std::int32_t q = in_begin[i]; q < in_begin[i + 1]; ++q) {
+        const std::int32_t k = in[q];
+        fx -= pf[3 * k], fy -= pf[3 * k + 1], fz -= pf[3 * k + 2];
+        if constexpr (F) tx += pt[3 * k], ty += pt[3 * k + 1], tz += pt[3 * k + 2];
       }
       // Walls: base (n = +z, moving with the tap) and, unless periodic, the four side walls.
-      struct Wall {
-        double delta, nx, ny, nz, vwz;
-        const NormalContact* cn;
-        const NormalContact* ct;
-        double mu;
-      };
-      Wall walls[kWalls] = {
-          {r - (z_[i] - base.position), 0, 0, 1, base.velocity, &spec_.law.wall, &base_t_,
-           spec_.base_friction},
-          {r - x_[i], 1, 0, 0, 0, &spec_.side, &side_t_, spec_.side_friction},
-          {r - (lx - x_[i]), -1, 0, 0, 0, &spec_.side, &side_t_, spec_.side_friction},
-          {r - y_[i], 0, 1, 0, 0, &spec_.side, &side_t_, spec_.side_friction},
-          {r - (ly - y_[i]), 0, -1, 0, 0, &spec_.side, &side_t_, spec_.side_friction}};
-      const int nwalls = per ? 1 : kWalls;
-      for (int w = 0; w < nwalls; ++w) {
-        const Wall& wl = walls[w];
+      // Most particles touch none: the overlap is tested first, the contact worked out only then.
+      auto wall = [&](int w, double delta, double nx, double ny, double nz, double vwz,
+                      const NormalContact& cn, const NormalContact& ct, double wmu) {
         std::uint8_t& touching = wall_touch_[i * kWalls + w];
-        if (!(wl.delta > 0.0)) {
-          touching = 0;
-          if constexpr (F) {
-            double* xi = &wall_xi_[(i * kWalls + w) * 3];
-            xi[0] = xi[1] = xi[2] = 0.0;
+        if (!(delta > 0.0)) {
+          if (touching) {
+            touching = 0;
+            if constexpr (F) {
+              double* xi = &wall_xi_[(i * kWalls + w) * 3];
+              xi[0] = xi[1] = xi[2] = 0.0;
+            }
           }
-          continue;
+          return;
         }
-        double vx = vx_[i], vy = vy_[i], vz = vz_[i] - wl.vwz;
-        const double vn = vx * wl.nx + vy * wl.ny + vz * wl.nz;
-        double fn = wl.cn->stiffness * wl.delta - wl.cn->damping * vn;
+        double vx = vx_[i], vy = vy_[i], vz = vz_[i] - vwz;
+        const double vn = vx * nx + vy * ny + vz * nz;
+        double fn = cn.stiffness * delta - cn.damping * vn;
         if (clip && fn < 0.0) fn = 0.0;
-        fx += fn * wl.nx, fy += fn * wl.ny, fz += fn * wl.nz;
-        acc.elastic += 0.5 * wl.cn->stiffness * wl.delta * wl.delta;
+        fx += fn * nx, fy += fn * ny, fz += fn * nz;
+        acc.elastic += 0.5 * cn.stiffness * delta * delta;
         if constexpr (F) {
           // Contact point velocity v - r w x n (the wall does not rotate).
-          vx -= r * (wy_[i] * wl.nz - wz_[i] * wl.ny);
-          vy -= r * (wz_[i] * wl.nx - wx_[i] * wl.nz);
-          vz -= r * (wx_[i] * wl.ny - wy_[i] * wl.nx);
+          vx -= r * (wy_[i] * nz - wz_[i] * ny);
+          vy -= r * (wz_[i] * nx - wx_[i] * nz);
+          vz -= r * (wx_[i] * ny - wy_[i] * nx);
           double* xi = &wall_xi_[(i * kWalls + w) * 3];
-          const Tangential t = tangential_force(*wl.ct, wl.mu, fn, wl.nx, wl.ny, wl.nz, vx, vy, vz,
-                                                touching, dt, xi[0], xi[1], xi[2]);
+          const Tangential t = tangential_force(ct, wmu, fn, nx, ny, nz, vx, vy, vz, touching, dt,
+                                                xi[0], xi[1], xi[2]);
           fx += t.fx, fy += t.fy, fz += t.fz;
           acc.elastic += t.energy;
-          tx += -r * (wl.ny * t.fz - wl.nz * t.fy);
-          ty += -r * (wl.nz * t.fx - wl.nx * t.fz);
-          tz += -r * (wl.nx * t.fy - wl.ny * t.fx);
+          tx += -r * (ny * t.fz - nz * t.fy);
+          ty += -r * (nz * t.fx - nx * t.fz);
+          tz += -r * (nx * t.fy - ny * t.fx);
+        } else {
+          (void)ct, (void)wmu;
         }
         ++acc.active;
         acc.new_wall += touching == 0;
         touching = 1;
         if (w == 0) acc.base = true;
-        acc.overlap(wl.delta, -2 - static_cast<int>(i * kWalls + w));
+        acc.overlap(delta, -2 - static_cast<int>(i * kWalls + w));
+      };
+      wall(0, r - (z_[i] - base.position), 0, 0, 1, base.velocity, spec_.law.wall, base_t_,
+           spec_.base_friction);
+      if (!per) {
+        const NormalContact& cs = spec_.side;
+        const double ms = spec_.side_friction;
+        wall(1, r - x_[i], 1, 0, 0, 0, cs, side_t_, ms);
+        wall(2, r - (lx - x_[i]), -1, 0, 0, 0, cs, side_t_, ms);
+        wall(3, r - y_[i], 0, 1, 0, 0, cs, side_t_, ms);
+        wall(4, r - (ly - y_[i]), 0, -1, 0, 0, cs, side_t_, ms);
       }
       ax_[i] = fx * inv_m - drag * vx_[i];
       ay_[i] = fy * inv_m - drag * vy_[i];
@@ -766,6 +777,54 @@ int Box3D<F>::pairs_with_history() const {
     for (std::size_t k = 0; k < xix_.size(); ++k)
       count += (xix_[k] != 0.0 || xiy_[k] != 0.0 || xiz_[k] != 0.0);
   return count;
+}
+
+template <bool F>
+void Box3D<F>::temperatures(double& t_x, double& t_y, double& t_z) const {
+  const double n = static_cast<double>(x_.size());
+  double m[3] = {0, 0, 0}, q[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < x_.size(); ++i) m[0] += vx_[i], m[1] += vy_[i], m[2] += vz_[i];
+  for (double& c : m) c /= n;
+  for (std::size_t i = 0; i < x_.size(); ++i) {
+    const double a = vx_[i] - m[0], b = vy_[i] - m[1], c = vz_[i] - m[2];
+    q[0] += a * a, q[1] += b * b, q[2] += c * c;
+  }
+  t_x = q[0] / n, t_y = q[1] / n, t_z = q[2] / n;
+}
+
+template <bool F>
+double Box3D<F>::packing_fraction() const {
+  double sz = 0.0;
+  for (double z : z_) sz += z;
+  const double n = static_cast<double>(z_.size()),
+               vp = std::numbers::pi * diameter_ * diameter_ * diameter_ / 6.0;
+  return n * vp / (spec_.width_x * spec_.width_y * 2.0 * sz / n);
+}
+
+template <bool F>
+int Box3D<F>::profile_bins() const {
+  // Twice the height of N_L = N d^2/(L1 L2) layers, and a few slabs more.
+  const double layers =
+      static_cast<double>(x_.size()) * diameter_ * diameter_ / (spec_.width_x * spec_.width_y);
+  return static_cast<int>(std::ceil(2.0 * layers)) + 4;
+}
+
+template <bool F>
+void Box3D<F>::packing_profile(std::vector<double>& phi) const {
+  const int bins = profile_bins();
+  phi.assign(bins, 0.0);
+  const double r = radius_, h = diameter_, slab = spec_.width_x * spec_.width_y * h;
+  // Volume of the sphere of centre zc between a and b: pi [r^2 (b - a) - ((b - zc)^3 - (a -
+  // zc)^3)/3].
+  for (double zc : z_) {
+    const int lo = std::max(0, static_cast<int>(std::floor((zc - r) / h)));
+    const int hi = std::min(bins - 1, static_cast<int>(std::floor((zc + r) / h)));
+    for (int k = lo; k <= hi; ++k) {
+      const double a = std::max(k * h, zc - r) - zc, b = std::min((k + 1) * h, zc + r) - zc;
+      if (b > a)
+        phi[k] += std::numbers::pi * (r * r * (b - a) - (b * b * b - a * a * a) / 3.0) / slab;
+    }
+  }
 }
 
 template class Box3D<false>;

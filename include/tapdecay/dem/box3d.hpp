@@ -89,6 +89,15 @@ class Box3D {
   const std::vector<double>& z() const;
   const std::vector<double>& v() const;
 
+  // Diagnostics of the time series. Granular temperature per axis, T_k = <(v_k - <v_k>)^2>
+  // (m^2/s^2, DESIGN.md section 2); packing fraction N V_p / (L1 L2 2 <z>) (a bed of uniform
+  // density from the base at z = 0 to twice its centre of mass); profile: the solid fraction in
+  // slabs of thickness d from z = 0 (exact sphere slices), profile_bins() slabs.
+  void temperatures(double& t_x, double& t_y, double& t_z) const;
+  double packing_fraction() const;
+  void packing_profile(std::vector<double>& phi) const;
+  int profile_bins() const;
+
   // Direct access for tests and diagnostics, in the current (sorted) order; id() maps back.
   struct State {
     std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz;
@@ -125,8 +134,8 @@ class Box3D {
   // are i's own pairs, in_[in_begin_[i] ..] the pairs in which i is the second particle.
   std::vector<std::int32_t> pi_, pj_, own_, in_begin_, in_;
   std::vector<std::uint8_t> touch_;
-  std::vector<double> fx_, fy_, fz_;     // force on pi_ (minus on pj_)
-  std::vector<double> tx_, ty_, tz_;     // torque on both (Friction)
+  std::vector<double> pf_;  // force on pi_ (minus on pj_), x y z of a pair side by side
+  std::vector<double> pt_;  // torque on both (Friction), likewise
   std::vector<double> xix_, xiy_, xiz_;  // tangential elastic displacement (Friction)
 
   // Linked cells.

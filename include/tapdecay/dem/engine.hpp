@@ -39,6 +39,15 @@ struct Sample {
   int contacts;
   const std::vector<double>* z = nullptr;  // set only when trajectories are requested
   const std::vector<double>* v = nullptr;
+  // Collisions since the tap began (contacts that opened), particle-particle and particle-wall.
+  std::int64_t collisions_pp = 0, collisions_pw = 0;
+  // Multi-column scenes only (box3d.hpp); NaN and null for the 1D column. Granular temperature
+  // per axis T_k = <(v_k - <v_k>)^2> (m^2/s^2), the bed's packing fraction and its z profile.
+  double temperature_x = std::numeric_limits<double>::quiet_NaN();
+  double temperature_y = std::numeric_limits<double>::quiet_NaN();
+  double temperature_z = std::numeric_limits<double>::quiet_NaN();
+  double packing_fraction = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double>* packing_profile = nullptr;
 };
 
 class Observer {
@@ -168,6 +177,14 @@ class TapRun {
       smp.z = &s_.z();
       smp.v = &s_.v();
     }
+    smp.collisions_pp = r_.collisions_pp;
+    smp.collisions_pw = r_.collisions_pw;
+    if constexpr (requires(const Scene& x, std::vector<double>& b) { x.packing_profile(b); }) {
+      s_.temperatures(smp.temperature_x, smp.temperature_y, smp.temperature_z);
+      smp.packing_fraction = s_.packing_fraction();
+      s_.packing_profile(profile_);
+      smp.packing_profile = &profile_;
+    }
     obs_->sample(smp);
   }
 
@@ -184,6 +201,8 @@ class TapRun {
       const double sv = sum_v - n * g * tau;
       const Energy e = energy(v2, sz, elastic);
       Sample smp{next_sample_, e.total(), e.kinetic, e.gravitational, e.elastic, sz / n, sv / n, 0};
+      smp.collisions_pp = r_.collisions_pp;
+      smp.collisions_pw = r_.collisions_pw;
       if (p_.trajectories) {
         zs = s_.z();
         vs = s_.v();
@@ -313,6 +332,7 @@ class TapRun {
   TapResult r_;
   double rest_sum_z_ = 0.0;
   double next_sample_ = 0.0;
+  std::vector<double> profile_;
 };
 
 template <class Scene>
