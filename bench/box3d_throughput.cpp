@@ -3,6 +3,7 @@
 //
 //   tapdecay_box3d_throughput --n 10000 --width 20 --settle-steps 75000 --settled-steps 2000
 //       --tapped-steps 16668 --threads 1,2 --data bed.data --json out.json   (one line)
+// --load FILE starts from a bed settled before (a data file written by --data) instead.
 //
 // The bed: N spheres (d = 5 mm, steel) deposited in a periodic box of L x L (in d), t_c = 1e-4,
 // dt = t_c/50, eps = 0.9, frictionless; settled under gravity with a drag of 20/s for
@@ -41,7 +42,7 @@ static double cpu_seconds() {
 int main(int argc, char** argv) {
   int n = 10000, settle_steps = 75000, settled_steps = 2000, tapped_steps = 16668;
   double width = 20.0;
-  std::string threads_arg = "1,2", data_file, json_file;
+  std::string threads_arg = "1,2", data_file, json_file, load_file;
   for (int k = 1; k + 1 < argc; k += 2) {
     const std::string a = argv[k], v = argv[k + 1];
     if (a == "--n")
@@ -60,6 +61,8 @@ int main(int argc, char** argv) {
       data_file = v;
     else if (a == "--json")
       json_file = v;
+    else if (a == "--load")
+      load_file = v;
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -88,6 +91,37 @@ int main(int argc, char** argv) {
   dem::Box3D<false> bed(p0.box);
   double s2, sz, sv;
   const auto t_settle = clock::now();
+  if (!load_file.empty()) {
+    // A bed settled before (a data file this program wrote): positions and velocities.
+    settle_steps = 0;
+    auto st = bed.state_by_id();
+    std::ifstream in(load_file);
+    std::string line;
+    int section = 0, count = 0;
+    while (std::getline(in, line)) {
+      if (line.rfind("Atoms", 0) == 0)
+        section = 1, count = 0;
+      else if (line.rfind("Velocities", 0) == 0)
+        section = 2, count = 0;
+      std::istringstream ls(line);
+      int id = 0;
+      if (section == 0 || !(ls >> id) || id < 1 || id > n) continue;
+      if (section == 1) {
+        int type;
+        double dd, rho;
+        ls >> type >> dd >> rho >> st.x[id - 1] >> st.y[id - 1] >> st.z[id - 1];
+      } else {
+        ls >> st.vx[id - 1] >> st.vy[id - 1] >> st.vz[id - 1];
+      }
+      ++count;
+    }
+    if (count != n) {
+      std::fprintf(stderr, "%s: expected %d atoms\n", load_file.c_str(), n);
+      return 2;
+    }
+    bed.set_state_by_id(st);
+    dem::verlet_step(bed, {}, dt, s2, sz, sv);
+  }
   for (int k = 0; k < settle_steps; ++k) dem::verlet_step(bed, {}, dt, s2, sz, sv);
   bed.end_relaxation();
   const double settle_s = std::chrono::duration<double>(clock::now() - t_settle).count();

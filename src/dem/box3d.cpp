@@ -539,12 +539,18 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
 
   // 1. Pair forces (Eq. 1, 3, 4; Eq. 2 with friction), each into its own slot.
   std::vector<ChunkSweep> pc(chunks(np));
+  // Raw pointers: the compiler cannot otherwise keep them in registers across the stores below.
+  const double *const X = x_.data(), *const Y = y_.data(), *const Z = z_.data();
+  const double *const VX = vx_.data(), *const VY = vy_.data(), *const VZ = vz_.data();
+  const std::int32_t *const PI = pi_.data(), *const PJ = pj_.data();
+  std::uint8_t* const TOUCH = touch_.data();
+  double* const PF = pf_.data();
   auto pairs = [&](std::size_t c, std::size_t b, std::size_t e) {
     ChunkSweep acc;
     for (std::size_t k = b; k < e; ++k) {
-      const std::size_t i = pi_[k], j = pj_[k];
-      double dx = x_[i] - x_[j], dy = y_[i] - y_[j];
-      const double dz = z_[i] - z_[j];
+      const std::size_t i = PI[k], j = PJ[k];
+      double dx = X[i] - X[j], dy = Y[i] - Y[j];
+      const double dz = Z[i] - Z[j];
       if (per) {
         dx -= dx > hx ? lx : (dx < -hx ? -lx : 0.0);
         dy -= dy > hy ? ly : (dy < -hy ? -ly : 0.0);
@@ -552,9 +558,9 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
       const double rr = dx * dx + dy * dy + dz * dz;
       if (rr >= d2) {
         // An open pair holds zero force (and no history: dropped when the contact opens).
-        if (touch_[k]) {
-          touch_[k] = 0;
-          pf_[3 * k] = pf_[3 * k + 1] = pf_[3 * k + 2] = 0.0;
+        if (TOUCH[k]) {
+          TOUCH[k] = 0;
+          PF[3 * k] = PF[3 * k + 1] = PF[3 * k + 2] = 0.0;
           if constexpr (F)
             xix_[k] = xiy_[k] = xiz_[k] = pt_[3 * k] = pt_[3 * k + 1] = pt_[3 * k + 2] = 0.0;
         }
@@ -562,7 +568,7 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
       }
       const double dist = std::sqrt(rr), inv = 1.0 / dist, delta = d - dist;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // from j to i
-      double vx = vx_[i] - vx_[j], vy = vy_[i] - vy_[j], vz = vz_[i] - vz_[j];
+      double vx = VX[i] - VX[j], vy = VY[i] - VY[j], vz = VZ[i] - VZ[j];
       const double vn = vx * nx + vy * ny + vz * nz;
       double fn = cp.stiffness * delta - cp.damping * vn;
       if (clip && fn < 0.0) fn = 0.0;
@@ -572,8 +578,8 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
         // Velocity of i's contact point relative to j's: v_i - v_j - r (w_i + w_j) x n.
         const double sx = wx_[i] + wx_[j], sy = wy_[i] + wy_[j], sz = wz_[i] + wz_[j];
         vx -= r * (sy * nz - sz * ny), vy -= r * (sz * nx - sx * nz), vz -= r * (sx * ny - sy * nx);
-        const Tangential t = tangential_force(pair_t_, mu, fn, nx, ny, nz, vx, vy, vz, touch_[k],
-                                              dt, xix_[k], xiy_[k], xiz_[k]);
+        const Tangential t = tangential_force(pair_t_, mu, fn, nx, ny, nz, vx, vy, vz, TOUCH[k], dt,
+                                              xix_[k], xiy_[k], xiz_[k]);
         fx += t.fx, fy += t.fy, fz += t.fz;
         acc.elastic += t.energy;
         // Torque on both spheres: (-r n) x f_t.
@@ -581,10 +587,10 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
         pt_[3 * k + 1] = -r * (nz * t.fx - nx * t.fz);
         pt_[3 * k + 2] = -r * (nx * t.fy - ny * t.fx);
       }
-      pf_[3 * k] = fx, pf_[3 * k + 1] = fy, pf_[3 * k + 2] = fz;
+      PF[3 * k] = fx, PF[3 * k + 1] = fy, PF[3 * k + 2] = fz;
       ++acc.active;
-      acc.new_pair += touch_[k] == 0;
-      touch_[k] = 1;
+      acc.new_pair += TOUCH[k] == 0;
+      TOUCH[k] = 1;
       acc.overlap(delta, static_cast<int>(k));
     }
     pc[c] = acc;
@@ -594,7 +600,6 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
   const double inv_m = 1.0 / mass_, inv_i = 1.0 / (inertia_over_m_ * mass_);
   const double drag = relaxing_ ? spec_.relax_damping : 0.0;
   std::vector<ChunkSweep> wc(chunks(n));
-  // Raw pointers: the compiler cannot otherwise keep them in registers across the stores below.
   const double* const pf = pf_.data();
   const double* const pt = F ? pt_.data() : nullptr;
   const std::int32_t* const own = own_.data();
