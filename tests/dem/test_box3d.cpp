@@ -191,6 +191,41 @@ TEST(Box3D, ResultsAreIdenticalForAnyThreadCount) {
   }
 }
 
+// Every step's energy, for a brute-force tau_r.
+class EverySample : public Observer {
+ public:
+  void sample(const Sample& s) override {
+    t.push_back(s.time);
+    e.push_back(s.energy);
+  }
+  std::vector<double> t, e;
+};
+
+TEST(Box3D, RandomPackingTimesRestAgainstTheStateItSettlesIn) {
+  // A random packing settles after the tap into another packing: tau_r is the first time E(t)
+  // came within the threshold of its final energy. Checked against every step's E(t).
+  auto p = params({"scene.type=box3d", "scene.n_particles=40", "scene.width_x_over_d=3",
+                   "scene.width_y_over_d=3", "contact.restitution=0.8", "contact.contact_time=1e-4",
+                   "protocol.relax_max_time=0.5", "protocol.relax_kinetic_tol=1e-12",
+                   "protocol.max_time=20"});
+  p.protocol.sample_interval = p.dt;  // every step
+  EverySample obs;
+  const TapResult r = run_dem(p, &obs);
+  ASSERT_TRUE(r.at_rest);
+  const double thr = p.protocol.rest_threshold * r.e0;
+  // Armed once E exceeded the threshold; then the first step with E <= E_final + threshold.
+  std::size_t k = 0;
+  while (k < obs.e.size() && obs.e[k] <= thr) ++k;
+  while (k < obs.e.size() && obs.e[k] > r.final_rest_energy + thr) ++k;
+  ASSERT_LT(k, obs.e.size());
+  EXPECT_NEAR(obs.t[k], r.tau_r, 0.5 * p.dt);
+  std::printf("tau_r = %.5f s, final rest energy %.3e E0, run ended at %.5f s\n", r.tau_r,
+              r.final_rest_energy / r.e0, r.final_time);
+  // It settled: the last step's energy is the final one, and the run went on past tau_r.
+  EXPECT_NEAR(obs.e.back(), r.final_rest_energy, 1e-3 * thr);
+  EXPECT_GT(r.final_time, r.tau_r);
+}
+
 TEST(Box3D, CaseLoaderRejectsNarrowPeriodicBoxesAndPeriodicSlots) {
   try {
     params({"scene.type=box3d", "scene.lateral_boundary=periodic", "scene.width_x_over_d=2"});

@@ -71,6 +71,9 @@ class Box3D {
   void place_at_equilibrium();
   void place_touching();
   void set_velocities(double v_z);
+  // A random packing settles after the tap into another packing (engine.hpp times tau_r against
+  // that final state); a single column returns to its own rest state, as in column1d.
+  bool rest_state_moves() const { return !single_column(spec_); }
   // Called by the loop when the relaxation ends: the relaxation drag is switched off.
   void end_relaxation() { relaxing_ = false; }
 

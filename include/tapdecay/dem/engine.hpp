@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tapdecay/core/error.hpp"
@@ -31,6 +32,11 @@ struct Protocol {
   double sample_interval = 0.0;  // s; 0: no samples
   bool trajectories = false;
   double max_overlap = 0.0;  // m; a larger overlap stops the run
+  // Scenes whose rest state moves with the tap (random packings, box3d.hpp): the bed counts as
+  // settled once its kinetic energy has stayed below settle_kinetic_fraction x rest_threshold x E0
+  // for settle_window seconds.
+  double settle_window = 0.05;           // s
+  double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
 
 // One sample of the time series. Energies are relative to the relaxed rest state, J.
@@ -72,6 +78,9 @@ struct TapResult {
   std::int64_t contact_steps = 0;  // steps with at least one active contact
   std::int64_t skips = 0;          // free flights jumped over
   std::int64_t relax_steps = 0;
+  // Scenes whose rest state moves: E(t) of the state the bed settled in after the tap, relative to
+  // the rest state before it (J); tau_r is timed against it. 0 for the column.
+  double final_rest_energy = 0.0;
   double relax_time = 0.0;
   bool relax_converged = false;
   double final_time = 0.0;
@@ -245,6 +254,11 @@ class TapRun {
       next_sample_ = p_.sample_interval;
     }
     bool base_contact = c.base_contact, armed = false, launched = false;
+    bool rest_moves = false;
+    if constexpr (requires(const Scene& x) { x.rest_state_moves(); })
+      rest_moves = s_.rest_state_moves();
+    std::vector<std::pair<double, double>> lows;  // (t, E) at each new low of E after the lift
+    double low_energy = std::numeric_limits<double>::infinity(), quiet_since = -1.0;
     std::int64_t step_index = 0;
     auto last_report = clock::now();
     std::int64_t since_clock = 0;
@@ -305,7 +319,32 @@ class TapRun {
         emit(t, e, sum_z, sum_v, c.active);
         while (next_sample_ <= t) next_sample_ += p_.sample_interval;
       }
-      if (armed && et <= threshold) {
+      if (rest_moves) {
+        // A random packing comes to rest in another packing than the one it started from (its
+        // potential energy differs by more than the threshold): tau_r is the first time E(t) came
+        // within the threshold of the energy of the state it finally settles in. Record lows of E
+        // after the bed was lifted give that time once the final energy is known.
+        if (armed && et < low_energy) {
+          lows.emplace_back(t, et);
+          low_energy = et;
+        }
+        const double kinetic_abs = 0.5 * s_.mass() * sum_v2;
+        if (armed && kinetic_abs <= p_.settle_kinetic_fraction * threshold) {
+          if (!(quiet_since >= 0.0)) quiet_since = t;
+          if (t - quiet_since >= p_.settle_window) {
+            r_.final_rest_energy = et;
+            for (const auto& [tl, el] : lows)
+              if (el <= et + threshold) {
+                r_.tau_r = tl;
+                break;
+              }
+            r_.at_rest = true;
+            break;
+          }
+        } else {
+          quiet_since = -1.0;
+        }
+      } else if (armed && et <= threshold) {
         r_.at_rest = true;
         r_.tau_r = t;
         break;
