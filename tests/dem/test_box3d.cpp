@@ -191,6 +191,44 @@ TEST(Box3D, ResultsAreIdenticalForAnyThreadCount) {
   }
 }
 
+TEST(Box3D, SlotKeepsTheMotionInItsPlane) {
+  // slot2d: L2 = d, the centres start at y = d/2 and no force has a y component, with or without
+  // friction (the torques then only turn about y).
+  for (const char* mu : {"0", "0.4"}) {
+    const auto p = params({"scene.type=slot2d", "scene.n_particles=60", "scene.width_x_over_d=8",
+                           std::string("contact.friction=") + mu, "contact.contact_time=1e-4"});
+    auto run = [&](auto& box) {
+      double s2, sz, sv;
+      const auto tap = make_waveform(p.waveform, p.frequency, p.amplitude);
+      for (int k = 0; k < 30000; ++k) {
+        const double t = k * p.dt;
+        verlet_step(
+            box,
+            k < 10000 ? BaseState{} : BaseState{tap->position(t - 0.02), tap->velocity(t - 0.02)},
+            p.dt, s2, sz, sv);
+      }
+      const auto st = box.state_by_id();
+      for (std::size_t i = 0; i < st.y.size(); ++i) {
+        EXPECT_EQ(st.y[i], 0.5 * p.diameter) << "sphere " << i;
+        EXPECT_EQ(st.vy[i], 0.0) << "sphere " << i;
+        EXPECT_EQ(st.wx[i], 0.0);
+        EXPECT_EQ(st.wz[i], 0.0);
+      }
+    };
+    if (std::string(mu) == "0") {
+      Box3D<false> box(p.box);
+      run(box);
+    } else {
+      Box3D<true> box(p.box);
+      run(box);
+      const auto st = box.state_by_id();
+      double spin = 0;
+      for (double w : st.wy) spin = std::max(spin, std::abs(w));
+      EXPECT_GT(spin, 1.0);  // friction did act: the spheres turn about y (rad/s)
+    }
+  }
+}
+
 // Every step's energy, for a brute-force tau_r.
 class EverySample : public Observer {
  public:
