@@ -530,7 +530,7 @@ void Box3D<F>::build_list() {
 template <bool F>
 ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
   if (need_build_) build_list();
-  const std::size_t n = x_.size(), np = pi_.size();
+  const std::size_t n = x_.size();
   const double d = diameter_, d2 = d * d, r = radius_, dt = dt_;
   const bool clip = spec_.law.clip_attractive, per = spec_.periodic;
   const double lx = spec_.width_x, ly = spec_.width_y, hx = 0.5 * lx, hy = 0.5 * ly;
@@ -538,60 +538,78 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
   const double mu = spec_.friction;
 
   // 1. Pair forces (Eq. 1, 3, 4; Eq. 2 with friction), each into its own slot.
-  std::vector<ChunkSweep> pc(chunks(np));
+  std::vector<ChunkSweep> pc(chunks(n));
   // Raw pointers: the compiler cannot otherwise keep them in registers across the stores below.
   const double *const X = x_.data(), *const Y = y_.data(), *const Z = z_.data();
   const double *const VX = vx_.data(), *const VY = vy_.data(), *const VZ = vz_.data();
   const std::int32_t *const PI = pi_.data(), *const PJ = pj_.data();
   std::uint8_t* const TOUCH = touch_.data();
   double* const PF = pf_.data();
+  // Pairs by their first particle (its own pairs are contiguous): its sum is kept at once, the
+  // force stored for the second particle's gather.
+  own_sum_.assign(3 * n, 0.0);
+  if constexpr (F) own_torque_.assign(3 * n, 0.0);
+  double* const OWN = own_sum_.data();
+  double* const OWNT = F ? own_torque_.data() : nullptr;
+  const std::int32_t* const OWNB = own_.data();
   auto pairs = [&](std::size_t c, std::size_t b, std::size_t e) {
     ChunkSweep acc;
-    for (std::size_t k = b; k < e; ++k) {
-      const std::size_t i = PI[k], j = PJ[k];
-      double dx = X[i] - X[j], dy = Y[i] - Y[j];
-      const double dz = Z[i] - Z[j];
-      if (per) {
-        dx -= dx > hx ? lx : (dx < -hx ? -lx : 0.0);
-        dy -= dy > hy ? ly : (dy < -hy ? -ly : 0.0);
-      }
-      const double rr = dx * dx + dy * dy + dz * dz;
-      if (rr >= d2) {
-        // An open pair holds zero force (and no history: dropped when the contact opens).
-        if (TOUCH[k]) {
-          TOUCH[k] = 0;
-          PF[3 * k] = PF[3 * k + 1] = PF[3 * k + 2] = 0.0;
-          if constexpr (F)
-            xix_[k] = xiy_[k] = xiz_[k] = pt_[3 * k] = pt_[3 * k + 1] = pt_[3 * k + 2] = 0.0;
+    for (std::size_t ip = b; ip < e; ++ip) {
+      double ox = 0.0, oy = 0.0, oz = 0.0, qx = 0.0, qy = 0.0, qz = 0.0;
+      for (std::size_t k = OWNB[ip]; k < static_cast<std::size_t>(OWNB[ip + 1]); ++k) {
+        const std::size_t i = PI[k], j = PJ[k];
+        double dx = X[i] - X[j], dy = Y[i] - Y[j];
+        const double dz = Z[i] - Z[j];
+        if (per) {
+          dx -= dx > hx ? lx : (dx < -hx ? -lx : 0.0);
+          dy -= dy > hy ? ly : (dy < -hy ? -ly : 0.0);
         }
-        continue;
+        const double rr = dx * dx + dy * dy + dz * dz;
+        if (rr >= d2) {
+          // An open pair holds zero force (and no history: dropped when the contact opens).
+          if (TOUCH[k]) {
+            TOUCH[k] = 0;
+            PF[3 * k] = PF[3 * k + 1] = PF[3 * k + 2] = 0.0;
+            if constexpr (F)
+              xix_[k] = xiy_[k] = xiz_[k] = pt_[3 * k] = pt_[3 * k + 1] = pt_[3 * k + 2] = 0.0;
+          }
+          continue;
+        }
+        const double dist = std::sqrt(rr), inv = 1.0 / dist, delta = d - dist;
+        const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // from j to i
+        double vx = VX[i] - VX[j], vy = VY[i] - VY[j], vz = VZ[i] - VZ[j];
+        const double vn = vx * nx + vy * ny + vz * nz;
+        double fn = cp.stiffness * delta - cp.damping * vn;
+        if (clip && fn < 0.0) fn = 0.0;
+        double fx = fn * nx, fy = fn * ny, fz = fn * nz;
+        acc.elastic += 0.5 * cp.stiffness * delta * delta;
+        if constexpr (F) {
+          // Velocity of i's contact point relative to j's: v_i - v_j - r (w_i + w_j) x n.
+          const double sx = wx_[i] + wx_[j], sy = wy_[i] + wy_[j], sz = wz_[i] + wz_[j];
+          vx -= r * (sy * nz - sz * ny), vy -= r * (sz * nx - sx * nz),
+              vz -= r * (sx * ny - sy * nx);
+          const Tangential t = tangential_force(pair_t_, mu, fn, nx, ny, nz, vx, vy, vz, TOUCH[k],
+                                                dt, xix_[k], xiy_[k], xiz_[k]);
+          fx += t.fx, fy += t.fy, fz += t.fz;
+          acc.elastic += t.energy;
+          // Torque on both spheres: (-r n) x f_t.
+          pt_[3 * k] = -r * (ny * t.fz - nz * t.fy);
+          pt_[3 * k + 1] = -r * (nz * t.fx - nx * t.fz);
+          pt_[3 * k + 2] = -r * (nx * t.fy - ny * t.fx);
+          qx += pt_[3 * k], qy += pt_[3 * k + 1], qz += pt_[3 * k + 2];
+        }
+        PF[3 * k] = fx, PF[3 * k + 1] = fy, PF[3 * k + 2] = fz;
+        ox += fx, oy += fy, oz += fz;
+        ++acc.active;
+        acc.new_pair += TOUCH[k] == 0;
+        TOUCH[k] = 1;
+        acc.overlap(delta, static_cast<int>(k));
       }
-      const double dist = std::sqrt(rr), inv = 1.0 / dist, delta = d - dist;
-      const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // from j to i
-      double vx = VX[i] - VX[j], vy = VY[i] - VY[j], vz = VZ[i] - VZ[j];
-      const double vn = vx * nx + vy * ny + vz * nz;
-      double fn = cp.stiffness * delta - cp.damping * vn;
-      if (clip && fn < 0.0) fn = 0.0;
-      double fx = fn * nx, fy = fn * ny, fz = fn * nz;
-      acc.elastic += 0.5 * cp.stiffness * delta * delta;
-      if constexpr (F) {
-        // Velocity of i's contact point relative to j's: v_i - v_j - r (w_i + w_j) x n.
-        const double sx = wx_[i] + wx_[j], sy = wy_[i] + wy_[j], sz = wz_[i] + wz_[j];
-        vx -= r * (sy * nz - sz * ny), vy -= r * (sz * nx - sx * nz), vz -= r * (sx * ny - sy * nx);
-        const Tangential t = tangential_force(pair_t_, mu, fn, nx, ny, nz, vx, vy, vz, TOUCH[k], dt,
-                                              xix_[k], xiy_[k], xiz_[k]);
-        fx += t.fx, fy += t.fy, fz += t.fz;
-        acc.elastic += t.energy;
-        // Torque on both spheres: (-r n) x f_t.
-        pt_[3 * k] = -r * (ny * t.fz - nz * t.fy);
-        pt_[3 * k + 1] = -r * (nz * t.fx - nx * t.fz);
-        pt_[3 * k + 2] = -r * (nx * t.fy - ny * t.fx);
-      }
-      PF[3 * k] = fx, PF[3 * k + 1] = fy, PF[3 * k + 2] = fz;
-      ++acc.active;
-      acc.new_pair += TOUCH[k] == 0;
-      TOUCH[k] = 1;
-      acc.overlap(delta, static_cast<int>(k));
+      OWN[3 * ip] = ox, OWN[3 * ip + 1] = oy, OWN[3 * ip + 2] = oz;
+      if constexpr (F)
+        OWNT[3 * ip] = qx, OWNT[3 * ip + 1] = qy, OWNT[3 * ip + 2] = qz;
+      else
+        (void)qx, (void)qy, (void)qz, (void)OWNT;
     }
     pc[c] = acc;
   };
@@ -602,17 +620,14 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
   std::vector<ChunkSweep> wc(chunks(n));
   const double* const pf = pf_.data();
   const double* const pt = F ? pt_.data() : nullptr;
-  const std::int32_t* const own = own_.data();
   const std::int32_t* const in_begin = in_begin_.data();
   const std::int32_t* const in = in_.data();
   auto particles = [&](std::size_t c, std::size_t b, std::size_t e) {
     ChunkSweep acc;
     for (std::size_t i = b; i < e; ++i) {
       double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
-      for (std::int32_t k = own[i]; k < own[i + 1]; ++k) {
-        fx += pf[3 * k], fy += pf[3 * k + 1], fz += pf[3 * k + 2];
-        if constexpr (F) tx += pt[3 * k], ty += pt[3 * k + 1], tz += pt[3 * k + 2];
-      }
+      fx = OWN[3 * i], fy = OWN[3 * i + 1], fz = OWN[3 * i + 2];
+      if constexpr (F) tx = OWNT[3 * i], ty = OWNT[3 * i + 1], tz = OWNT[3 * i + 2];
       for (std::int32_t q = in_begin[i]; q < in_begin[i + 1]; ++q) {
         const std::int32_t k = in[q];
         fx -= pf[3 * k], fy -= pf[3 * k + 1], fz -= pf[3 * k + 2];
@@ -685,7 +700,7 @@ ContactSweep Box3D<F>::compute_forces(const BaseState& base) {
   // One parallel region for both loops; the barrier between them completes every pair force.
 #pragma omp parallel num_threads(spec_.threads) if (spec_.threads > 1)
   {
-    team_chunks(np, pairs);
+    team_chunks(n, pairs);
     team_chunks(n, particles);
   }
   ContactSweep s;

@@ -139,7 +139,8 @@ class Box3D {
   std::vector<std::uint8_t> touch_;
   std::vector<double> pf_;  // force on pi_ (minus on pj_), x y z of a pair side by side
   std::vector<double> pt_;  // torque on both (Friction), likewise
-  std::vector<double> xix_, xiy_, xiz_;  // tangential elastic displacement (Friction)
+  std::vector<double> own_sum_, own_torque_;  // per particle: the sum over its own pairs
+  std::vector<double> xix_, xiy_, xiz_;       // tangential elastic displacement (Friction)
 
   // Linked cells.
   int ncx_ = 1, ncy_ = 1, ncz_ = 1;
