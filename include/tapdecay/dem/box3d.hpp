@@ -5,9 +5,10 @@
 // Data layout and parallelism: particle data are structure-of-arrays, re-sorted by linked cell
 // every few neighbour-list builds. Pairs come from linked cells into a half Verlet list with a
 // skin, rebuilt when a particle has moved more than half the skin. The force loop is deterministic
-// for any thread count: each pair's force is computed once into its own slot, then every particle
-// gathers its pairs in a fixed order (own pairs, then incoming pairs, in list order); sums over
-// particles or pairs are taken in fixed chunks combined in chunk order.
+// for any thread count: each pair's force is computed once, by the pair's first particle (which
+// keeps the sum over its own pairs, contiguous in the list), into the pair's own slot; then every
+// particle adds the pairs it is second in, in list order; sums over particles are taken in fixed
+// chunks combined in chunk order.
 //
 // Friction = false compiles the engine without tangential history and rotation (mu = 0 costs
 // nothing). Friction = true adds Eq. 2: a tangential spring on the elastic tangential displacement
