@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tapdecay/core/error.hpp"
@@ -31,6 +32,11 @@ struct Protocol {
   double sample_interval = 0.0;  // s; 0: no samples
   bool trajectories = false;
   double max_overlap = 0.0;  // m; a larger overlap stops the run
+  // Scenes whose rest state moves with the tap (random packings, box3d.hpp): the bed counts as
+  // settled once its kinetic energy has stayed below settle_kinetic_fraction x rest_threshold x E0
+  // for settle_window seconds.
+  double settle_window = 0.05;           // s
+  double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
 
 // One sample of the time series. Energies are relative to the relaxed rest state, J.
@@ -39,6 +45,15 @@ struct Sample {
   int contacts;
   const std::vector<double>* z = nullptr;  // set only when trajectories are requested
   const std::vector<double>* v = nullptr;
+  // Collisions since the tap began (contacts that opened), particle-particle and particle-wall.
+  std::int64_t collisions_pp = 0, collisions_pw = 0;
+  // Multi-column scenes only (box3d.hpp); NaN and null for the 1D column. Granular temperature
+  // per axis T_k = <(v_k - <v_k>)^2> (m^2/s^2), the bed's packing fraction and its z profile.
+  double temperature_x = std::numeric_limits<double>::quiet_NaN();
+  double temperature_y = std::numeric_limits<double>::quiet_NaN();
+  double temperature_z = std::numeric_limits<double>::quiet_NaN();
+  double packing_fraction = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double>* packing_profile = nullptr;
 };
 
 class Observer {
@@ -63,6 +78,9 @@ struct TapResult {
   std::int64_t contact_steps = 0;  // steps with at least one active contact
   std::int64_t skips = 0;          // free flights jumped over
   std::int64_t relax_steps = 0;
+  // Scenes whose rest state moves: E(t) of the state the bed settled in after the tap, relative to
+  // the rest state before it (J); tau_r is timed against it. 0 for the column.
+  double final_rest_energy = 0.0;
   double relax_time = 0.0;
   bool relax_converged = false;
   double final_time = 0.0;
@@ -131,6 +149,8 @@ class TapRun {
         break;
       }
     }
+    // Scenes that settle with an extra drag (random packings, box3d.hpp) switch it off here.
+    if constexpr (requires(Scene & x) { x.end_relaxation(); }) s_.end_relaxation();
     r_.relax_time = static_cast<double>(r_.relax_steps) * p_.dt;
     s_.sums(sum_v2, sum_z, sum_v);
     r_.rest_kinetic = 0.5 * s_.mass() * sum_v2;
@@ -166,6 +186,14 @@ class TapRun {
       smp.z = &s_.z();
       smp.v = &s_.v();
     }
+    smp.collisions_pp = r_.collisions_pp;
+    smp.collisions_pw = r_.collisions_pw;
+    if constexpr (requires(const Scene& x, std::vector<double>& b) { x.packing_profile(b); }) {
+      s_.temperatures(smp.temperature_x, smp.temperature_y, smp.temperature_z);
+      smp.packing_fraction = s_.packing_fraction();
+      s_.packing_profile(profile_);
+      smp.packing_profile = &profile_;
+    }
     obs_->sample(smp);
   }
 
@@ -182,6 +210,8 @@ class TapRun {
       const double sv = sum_v - n * g * tau;
       const Energy e = energy(v2, sz, elastic);
       Sample smp{next_sample_, e.total(), e.kinetic, e.gravitational, e.elastic, sz / n, sv / n, 0};
+      smp.collisions_pp = r_.collisions_pp;
+      smp.collisions_pw = r_.collisions_pw;
       if (p_.trajectories) {
         zs = s_.z();
         vs = s_.v();
@@ -224,6 +254,11 @@ class TapRun {
       next_sample_ = p_.sample_interval;
     }
     bool base_contact = c.base_contact, armed = false, launched = false;
+    bool rest_moves = false;
+    if constexpr (requires(const Scene& x) { x.rest_state_moves(); })
+      rest_moves = s_.rest_state_moves();
+    std::vector<std::pair<double, double>> lows;  // (t, E) at each new low of E after the lift
+    double low_energy = std::numeric_limits<double>::infinity(), quiet_since = -1.0;
     std::int64_t step_index = 0;
     auto last_report = clock::now();
     std::int64_t since_clock = 0;
@@ -284,7 +319,32 @@ class TapRun {
         emit(t, e, sum_z, sum_v, c.active);
         while (next_sample_ <= t) next_sample_ += p_.sample_interval;
       }
-      if (armed && et <= threshold) {
+      if (rest_moves) {
+        // A random packing comes to rest in another packing than the one it started from (its
+        // potential energy differs by more than the threshold): tau_r is the first time E(t) came
+        // within the threshold of the energy of the state it finally settles in. Record lows of E
+        // after the bed was lifted give that time once the final energy is known.
+        if (armed && et < low_energy) {
+          lows.emplace_back(t, et);
+          low_energy = et;
+        }
+        const double kinetic_abs = 0.5 * s_.mass() * sum_v2;
+        if (armed && kinetic_abs <= p_.settle_kinetic_fraction * threshold) {
+          if (!(quiet_since >= 0.0)) quiet_since = t;
+          if (t - quiet_since >= p_.settle_window) {
+            r_.final_rest_energy = et;
+            for (const auto& [tl, el] : lows)
+              if (el <= et + threshold) {
+                r_.tau_r = tl;
+                break;
+              }
+            r_.at_rest = true;
+            break;
+          }
+        } else {
+          quiet_since = -1.0;
+        }
+      } else if (armed && et <= threshold) {
         r_.at_rest = true;
         r_.tau_r = t;
         break;
@@ -311,6 +371,7 @@ class TapRun {
   TapResult r_;
   double rest_sum_z_ = 0.0;
   double next_sample_ = 0.0;
+  std::vector<double> profile_;
 };
 
 template <class Scene>
