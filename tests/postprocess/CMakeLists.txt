@@ -10,3 +10,9 @@ add_test(NAME postprocess.plot_cg
   COMMAND /usr/bin/python3 -m unittest -v test_plot_cg
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(postprocess.plot_cg PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
+
+# The engines' comparison metrics and the kernel calibration (issue #5 items 5, 6).
+add_test(NAME postprocess.compare
+  COMMAND /usr/bin/python3 -m unittest -v test_compare
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(postprocess.compare PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
