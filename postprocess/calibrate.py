@@ -162,7 +162,8 @@ def write_outputs(result, runner, out):
             ax1.semilogy(b["t"], np.maximum(b["E"] / b["e0"], 1e-6), ls, lw=1.6, alpha=0.5,
                          color=line[0].get_color(), label=f"N={e['n']} BSR")
     ax1.set_xlabel("t (s)")
-    ax1.set_ylabel("E/E0 (solid: training, dashed: validation; thin DEM, thick BSR)")
+    ax1.set_ylabel("E/E0")
+    ax1.set_title("solid: training N, dashed: validation N; thin: DEM, thick: BSR", fontsize=9)
     ax1.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "calibration.png"), dpi=110)

@@ -16,3 +16,9 @@ add_test(NAME postprocess.compare
   COMMAND /usr/bin/python3 -m unittest -v test_compare
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(postprocess.compare PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
+
+# The verdict report (issue #5 item 7).
+add_test(NAME postprocess.report
+  COMMAND /usr/bin/python3 -m unittest -v test_report
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(postprocess.report PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")

@@ -1,0 +1,522 @@
+#!/usr/bin/python3
+"""The bridge's verdict report (issue #5 item 7): Markdown with PNG figures, from existing sweep
+outputs, every number with the run file (or results table) it comes from.
+
+    report.py --out OUTDIR [--runs-dir runs] [--dem A.h5 B.h5] [--bsr C.h5] [--eps-d X.h5 ...]
+              [--calibration DIR] [--compare DIR] [--run missing|all] [--bootstrap 200]
+
+Sections: the 1/N law (beta from the DEM sweeps of #2 and from the BSR sweep, uncertainties that
+include the ensemble spread by a bootstrap over the members of each point, against beta = 1 and
+the paper's 0.84 +- 0.01); the launch assumption (measured launch speed against v_peak, gamma and
+beta with it); the eps^D rule (slot2d/box3d sweeps, when present); the engines' comparison and the
+kernel calibration (when their outputs are present); a verdict per claim.
+
+Defaults: RUNS/fig2a/results.h5 and RUNS/fig2b/results.h5 (DEM), RUNS/bsr_beta/results.h5 (BSR),
+every RUNS/*/results.h5 whose case has scene.type slot2d or box3d (eps^D), RUNS/calibration and
+RUNS/compare. ``--run missing`` runs what is absent and has a case file (cases/fig2a.toml,
+cases/fig2b.toml, cases/bsr_beta.toml, compare.py case / calibrate.py on
+cases/bridge_compare.toml); ``--run all`` reruns them. Without --run nothing is run (seconds).
+"""
+
+import argparse
+import glob
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+
+import beta_table
+import compare
+import tdio
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+G = 9.81
+PAPER_BETA, PAPER_BETA_ERR = 0.84, 0.01
+# The verdict rules (docs/bridge.md, "Reading the report").
+Z_HOLDS = 2.0      # |value - claim| <= 2 combined sigma: holds
+REL_APPROX = 0.10  # else within 10 % of the claim: holds approximately; else fails
+
+
+# --------------------------------------------------------------------------- verdicts
+
+def verdict(value, err, claim, claim_err=0.0, rel_approx=REL_APPROX, z_holds=Z_HOLDS):
+    """'holds' / 'holds approximately' / 'fails' / 'not available', and the z score."""
+    if not (math.isfinite(value) and math.isfinite(claim)):
+        return "not available", float("nan")
+    comb = math.hypot(err if math.isfinite(err) else 0.0, claim_err or 0.0)
+    z = (value - claim) / comb if comb > 0 else (0.0 if value == claim else math.inf)
+    if abs(z) <= z_holds:
+        return "holds", z
+    if claim != 0 and abs(value - claim) <= rel_approx * abs(claim):
+        return "holds approximately", z
+    return "fails", z
+
+
+# --------------------------------------------------------------------------- fits
+
+def eq5(n, alpha, beta, gamma):
+    return alpha / np.power(n, beta) + gamma
+
+
+def fit_eq5(n, tau, sigma, p0):
+    from scipy.optimize import curve_fit
+    try:
+        p, _ = curve_fit(eq5, n, tau, p0=p0, sigma=sigma, maxfev=4000)
+        return p
+    except (RuntimeError, ValueError):
+        return np.array([np.nan] * 3)
+
+
+def set_members(res):
+    """{set: [(N, array of member tau_r at rest), ...]} from /runs and /points."""
+    pts, runs = res["points"], res["runs"]
+    set_of = {int(p): int(s) for p, s in zip(pts["point"], pts["set"])}
+    n_of = {int(p): float(n) for p, n in zip(pts["point"], pts["n_particles"])}
+    by_point = {}
+    for p, st, tau in zip(runs["point"], runs["status"], runs["tau_r"]):
+        if tdio.to_str(st) == "at_rest" and math.isfinite(float(tau)):
+            by_point.setdefault(int(p), []).append(float(tau))
+    out = {}
+    for p, taus in by_point.items():
+        out.setdefault(set_of[p], []).append((n_of[p], np.asarray(taus)))
+    for s in out:
+        out[s].sort(key=lambda x: x[0])
+    return out
+
+
+def bootstrap_betas(res, n_boot=200, seed=1):
+    """Per set: the std of beta over bootstrap resamples of the ensemble members of every point
+    (mean tau_r and its sem recomputed, Eq. 5 refitted with the sweep's weights
+    sqrt(sem^2 + (1e-3 tau)^2)). Returns ({set: std}, [per-replicate arrays of betas by set])."""
+    rng = np.random.default_rng(seed)
+    members = set_members(res)
+    fits = {int(r["set"]): r for r in tdio.fit_rows(res)}
+    sets = sorted(s for s in members if s in fits and tdio.usable_beta(fits[s]))
+    reps = np.full((n_boot, len(sets)), np.nan)
+    for j, s in enumerate(sets):
+        p0 = [float(fits[s]["alpha"]), float(fits[s]["beta"]), float(fits[s]["gamma"])]
+        n = np.array([m[0] for m in members[s]])
+        for b in range(n_boot):
+            tau, sig = [], []
+            for _, taus in members[s]:
+                x = rng.choice(taus, size=taus.size, replace=True)
+                tau.append(x.mean())
+                sem = x.std(ddof=1) / math.sqrt(x.size) if x.size > 1 else 0.0
+                sig.append(math.hypot(sem, 1e-3 * x.mean()))
+            reps[b, j] = fit_eq5(n, np.array(tau), np.array(sig), p0)[1]
+    std = {s: float(np.nanstd(reps[:, j], ddof=1)) for j, s in enumerate(sets)}
+    return std, sets, reps
+
+
+def beta_estimate(results_list, labels, n_boot):
+    """Mean beta over the distinct data sets (a set (eps, A/d) in several files counts once, from
+    the first), with sem over the sets, the bootstrap std of that mean (ensemble spread), and the
+    total sqrt(sem^2 + boot^2). Also the per-set rows."""
+    seen, rows, rep_cols = set(), [], []
+    for res, lab in zip(results_list, labels):
+        std, sets, reps = bootstrap_betas(res, n_boot) if n_boot > 0 else ({}, [], None)
+        for r in tdio.fit_rows(res):
+            key = (round(float(r["restitution"]), 9), round(float(r["amplitude_over_d"]), 9))
+            dup = key in seen
+            seen.add(key)
+            s = int(r["set"])
+            rows.append({"file": res["path"], "sweep": lab, "set": s, "label": tdio.to_str(r["label"]),
+                         "beta": float(r["beta"]), "beta_err": float(r["beta_err"]),
+                         "beta_boot": std.get(s, float("nan")), "alpha": float(r["alpha"]),
+                         "gamma": float(r["gamma"]), "gamma_err": float(r["gamma_err"]),
+                         "gamma_theory": float(r.get("gamma_theory", float("nan"))),
+                         "gamma_launch": float(r.get("gamma_launch", float("nan"))),
+                         "beta_gamma_theory": float(r.get("beta_gamma_theory", float("nan"))),
+                         "beta_gamma_launch": float(r.get("beta_gamma_launch", float("nan"))),
+                         "chi2": float(r["reduced_chi2"]), "duplicate": dup,
+                         "usable": tdio.usable_beta(r)})
+            if not dup and tdio.usable_beta(r) and reps is not None and s in sets:
+                rep_cols.append(reps[:, sets.index(s)])
+    use = [r for r in rows if r["usable"] and not r["duplicate"]]
+    betas = np.array([r["beta"] for r in use])
+    n = betas.size
+    out = {"rows": rows, "n_sets": n, "mean": float(betas.mean()) if n else float("nan")}
+    out["sem"] = float(betas.std(ddof=1) / math.sqrt(n)) if n > 1 else (
+        use[0]["beta_err"] if n == 1 else float("nan"))
+    if rep_cols:
+        means = np.nanmean(np.column_stack(rep_cols), axis=1)
+        out["boot"] = float(np.nanstd(means, ddof=1))
+    else:
+        out["boot"] = float("nan")
+    out["total"] = math.hypot(out["sem"], out["boot"] if math.isfinite(out["boot"]) else 0.0)
+    for key in ("beta_gamma_theory", "beta_gamma_launch"):
+        v = np.array([r[key] for r in use if math.isfinite(r[key])])
+        out[key] = (float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size))) if v.size > 1 \
+            else (float("nan"), float("nan"))
+    return out
+
+
+# --------------------------------------------------------------------------- eps^D
+
+LATERAL_KEYS = ("width_over_d", "depth_over_d", "length_over_d", "lx_over_d", "ly_over_d",
+                "l1_over_d", "l2_over_d")
+
+
+def lateral_columns(case_text, points):
+    """N_c = product of the lateral sizes over d (from the swept columns of /points or the case's
+    [scene] keys named in LATERAL_KEYS); None with the reason if none is found."""
+    try:
+        case = tomllib.loads(case_text)
+    except tomllib.TOMLDecodeError as exc:
+        return None, f"case not readable ({exc})"
+    scene = case.get("scene", {})
+    n = points["_n"]
+    nc = np.ones(n)
+    found = []
+    for key in LATERAL_KEYS:
+        col = f"scene.{key}"
+        if col in points:
+            nc *= np.asarray(points[col], dtype=float)
+            found.append(col)
+        elif key in scene:
+            nc *= float(scene[key])
+            found.append(key)
+    if not found:
+        return None, ("no lateral size among scene." + ", scene.".join(LATERAL_KEYS)
+                      + f" (scene keys: {', '.join(sorted(scene))})")
+    return nc, ", ".join(found)
+
+
+def theory_alpha(eps, v0, threshold):
+    """Eq. 15 with the self-consistent n_r = ln(threshold)/(2 ln eps)."""
+    eps = np.asarray(eps, dtype=float)
+    n_r = np.log(threshold) / (2.0 * np.log(eps))
+    return (2.0 * v0 / G) * eps * (-np.expm1(n_r * np.log(eps))) / (1.0 - eps)
+
+
+def fit_dimension(eps, v_peak, threshold, n_l, tau, sigma):
+    """D of Eq. 21: tau = alpha(eps^D)/N_L + gamma (gamma = 2 v_peak/g), by weighted least
+    squares in D on [0.3, 6]; its error from the curvature of chi^2, scaled by the reduced chi^2;
+    and the collapse spread: the std of ln((tau - gamma) N_L / alpha(eps^D)) (0 for a perfect
+    collapse on the master curve 1/N_L)."""
+    from scipy.optimize import minimize_scalar
+    gamma = 2.0 * v_peak / G
+
+    def chi2(D):
+        model = theory_alpha(eps ** D, v_peak, threshold) / n_l + gamma
+        return float(np.sum(((tau - model) / sigma) ** 2))
+
+    res = minimize_scalar(chi2, bounds=(0.3, 6.0), method="bounded", options={"xatol": 1e-6})
+    D = float(res.x)
+    h = 1e-3 * max(D, 1.0)
+    curv = (chi2(D + h) - 2 * chi2(D) + chi2(D - h)) / h ** 2
+    dof = max(tau.size - 1, 1)
+    red = chi2(D) / dof
+    err = math.sqrt(2.0 / curv * max(red, 1.0)) if curv > 0 else float("nan")
+    y = (tau - gamma) * n_l / theory_alpha(eps ** D, v_peak, threshold)
+    ok = y > 0
+    spread = float(np.std(np.log(y[ok]), ddof=1)) if ok.sum() > 1 else float("nan")
+    return {"D": D, "D_err": err, "reduced_chi2": red, "spread": spread, "n": int(tau.size)}
+
+
+def eps_d_section(paths):
+    """Markdown lines and verdict rows of the eps^D rule from slot2d/box3d sweeps."""
+    lines, verdicts = ["## 3. The eps^D rule (slot2d, box3d)", ""], []
+    expected = {"slot2d": 2.0, "box3d": 3.0}
+    found = {}
+    for p in paths:
+        try:
+            res = tdio.read_results(p, points=("n_particles", "tau_r_mean"))
+        except tdio.TdioError:
+            continue
+        case = tdio.to_str(res["attrs"].get("case", ""))
+        try:
+            kind = tomllib.loads(case).get("scene", {}).get("type", "")
+        except tomllib.TOMLDecodeError:
+            kind = ""
+        if kind in expected:
+            found.setdefault(kind, []).append((p, res, case))
+    for kind, D0 in expected.items():
+        if kind not in found:
+            lines.append(f"- **{kind}: not available** (no sweep with scene.type = \"{kind}\" "
+                         "among the inputs; the 2D/3D DEM of issue #4 is being built elsewhere). "
+                         "Nothing is claimed.")
+            verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", "not available", "no data"))
+            continue
+        for p, res, case in found[kind]:
+            pts = res["points"]
+            nc, why = lateral_columns(case, pts)
+            if nc is None:
+                lines.append(f"- {kind} `{p}`: found, but N_c is not derivable: {why}. "
+                             "Not evaluated.")
+                verdicts.append((f"eps^D, D = {D0:g} ({kind})", "not available", why))
+                continue
+            tau = np.asarray(pts["tau_r_mean"], dtype=float)
+            sem = np.asarray(pts.get("tau_r_sem", np.zeros_like(tau)), dtype=float)
+            ok = np.isfinite(tau) & (tau > 0)
+            fit = fit_dimension(np.asarray(pts["restitution"], dtype=float)[ok],
+                                np.asarray(pts["v_peak"], dtype=float)[ok],
+                                float(np.asarray(pts["threshold"], dtype=float)[0]),
+                                np.asarray(pts["n_particles"], dtype=float)[ok] / nc[ok], tau[ok],
+                                np.hypot(np.nan_to_num(sem[ok]), 1e-3 * tau[ok]))
+            v, z = verdict(fit["D"], fit["D_err"], D0)
+            lines.append(f"- {kind} `{p}` (N_c from {why}): D = {fit['D']:.3f} +- "
+                         f"{fit['D_err']:.3f} over {fit['n']} points (reduced chi^2 "
+                         f"{fit['reduced_chi2']:.3g}); collapse spread of ln((tau_r - gamma) N_L/"
+                         f"alpha(eps^D)) = {fit['spread']:.3f}; expected D = {D0:g}: **{v}** "
+                         f"({z:+.1f} sigma)")
+            verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", v,
+                             f"D = {fit['D']:.3f} +- {fit['D_err']:.3f}, `{p}`"))
+    lines.append("")
+    return lines, verdicts
+
+
+# --------------------------------------------------------------------------- sections
+
+def fmt_pm(v, e):
+    return beta_table.fmt_pm(v, e)
+
+
+def beta_section(title, results, labels, n_boot, out, fig_name, engine):
+    lines = [title, ""]
+    if not results:
+        return lines + ["Not available: no results file (see --run).", ""], None
+    est = beta_estimate(results, labels, n_boot)
+    lines += ["Inputs: " + ", ".join(f"`{r['path']}`" for r in results), "",
+              "| sweep | data set | beta (fit) | beta, ensemble bootstrap std | alpha (s) | "
+              "gamma (s) | gamma Eq. 7 (s) | gamma 2 v_launch/g (s) | beta, gamma at Eq. 7 | "
+              "beta, gamma at launch | chi2_red |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in est["rows"]:
+        note = " (duplicate, not counted)" if r["duplicate"] else ""
+        note += "" if r["usable"] else " (no fit)"
+        lines.append(f"| {r['sweep']} | {r['label']}{note} | {fmt_pm(r['beta'], r['beta_err'])} | "
+                     f"{r['beta_boot']:.3g} | {r['alpha']:.4g} | {fmt_pm(r['gamma'], r['gamma_err'])} | "
+                     f"{r['gamma_theory']:.4g} | {r['gamma_launch']:.4g} | "
+                     f"{r['beta_gamma_theory']:.4g} | {r['beta_gamma_launch']:.4g} | {r['chi2']:.3g} |")
+    lines += ["", f"{engine}: beta = **{est['mean']:.4f} +- {est['total']:.4f}** (mean over "
+              f"{est['n_sets']} distinct data sets; sem over the sets {est['sem']:.4f}, ensemble "
+              f"bootstrap std of the mean {est['boot']:.4f} from {n_boot} resamples of the "
+              "members of every point, combined in quadrature).", ""]
+    png = os.path.join(out, fig_name)
+    compare.plot_sweeps(results, labels, png)
+    lines += [f"![tau_r(N), {engine}]({fig_name})", ""]
+    return lines, est
+
+
+def launch_section(results, labels):
+    lines = ["## 2. The launch assumption", "",
+             "The theory launches the bed at v_peak (gamma = 2 v_peak/g, Eq. 7). Measured: the "
+             "centre-of-mass speed when the bed last leaves the base (`launch_velocity_mean` of "
+             "/points).", "",
+             "| sweep | points | launch/v_peak mean | min | max | file |", "|---|---|---|---|---|---|"]
+    ratios_all = []
+    for res, lab in zip(results, labels):
+        p = res["points"]
+        r = np.asarray(p["launch_velocity_mean"], dtype=float) / np.asarray(p["v_peak"], dtype=float)
+        r = r[np.isfinite(r)]
+        ratios_all.append(r)
+        lines.append(f"| {lab} | {r.size} | {r.mean():.4f} | {r.min():.4f} | {r.max():.4f} | "
+                     f"`{res['path']}` |")
+    allr = np.concatenate(ratios_all) if ratios_all else np.array([])
+    return lines + [""], allr
+
+
+def read_calibration(path):
+    f = os.path.join(path, "calibration.json")
+    if not os.path.exists(f):
+        return None
+    with open(f) as fh:
+        return json.load(fh)
+
+
+# --------------------------------------------------------------------------- running
+
+def tapdecay_sweep(exe, case, runs_dir, force):
+    cmd = [exe, "sweep", case, "--set", f"output.directory={runs_dir}"] + (["--force"] if force else [])
+    sys.stdout.write("running: " + " ".join(cmd) + "\n")
+    sys.stdout.flush()
+    subprocess.run(cmd, check=True)
+
+
+def run_missing(args):
+    exe = compare.find_tapdecay(args.tapdecay)
+    force = args.run == "all"
+    for name in ("fig2a", "fig2b", "bsr_beta"):
+        case = os.path.join(ROOT, "cases", f"{name}.toml")
+        res = os.path.join(args.runs_dir, name, "results.h5")
+        if os.path.exists(res) and not force:
+            continue
+        if not os.path.exists(case):
+            sys.stdout.write(f"skipped {name}: no {case}\n")
+            continue
+        tapdecay_sweep(exe, case, args.runs_dir, force)
+    case = os.path.join(ROOT, "cases", "bridge_compare.toml")
+    cmp_dir = args.compare or os.path.join(args.runs_dir, "compare")
+    if force or not os.path.exists(os.path.join(cmp_dir, "compare_table.md")):
+        compare.cmd_case(case, cmp_dir, [], exe)
+    cal_dir = args.calibration or os.path.join(args.runs_dir, "calibration")
+    if force or not os.path.exists(os.path.join(cal_dir, "calibration.json")):
+        subprocess.run([sys.executable, os.path.join(HERE, "calibrate.py"), case, "--out",
+                        cal_dir, "--tapdecay", exe], check=True)
+
+
+# --------------------------------------------------------------------------- main
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="report.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--runs-dir", default="runs")
+    ap.add_argument("--dem", nargs="*", default=None)
+    ap.add_argument("--bsr", nargs="*", default=None)
+    ap.add_argument("--eps-d", nargs="*", default=None)
+    ap.add_argument("--calibration", default=None)
+    ap.add_argument("--compare", default=None)
+    ap.add_argument("--run", choices=("missing", "all"), default=None)
+    ap.add_argument("--bootstrap", type=int, default=200)
+    ap.add_argument("--tapdecay", default=None)
+    args = ap.parse_args(argv)
+    rd = args.runs_dir
+    if args.run:
+        run_missing(args)
+    dem = args.dem if args.dem is not None else [
+        p for p in (os.path.join(rd, "fig2a", "results.h5"), os.path.join(rd, "fig2b", "results.h5"))
+        if os.path.exists(p)]
+    bsr = args.bsr if args.bsr is not None else [
+        p for p in (os.path.join(rd, "bsr_beta", "results.h5"),) if os.path.exists(p)]
+    eps_d = args.eps_d if args.eps_d is not None else sorted(glob.glob(os.path.join(rd, "*",
+                                                                               "results.h5")))
+    cal_dir = args.calibration or os.path.join(rd, "calibration")
+    cmp_dir = args.compare or os.path.join(rd, "compare")
+    os.makedirs(args.out, exist_ok=True)
+
+    need = ("point", "set", "n_particles", "tau_r_mean", "tau_r_std", "launch_velocity_mean",
+            "v_peak")
+    read = lambda ps: [tdio.read_results(p, points=need, runs=("point", "status", "tau_r"),
+                                         fits=("set", "beta", "beta_err")) for p in ps]
+    dem_res, bsr_res = read(dem), read(bsr)
+    dem_lab, bsr_lab = tdio.unique_tags(dem), [f"{t} (BSR)" for t in tdio.unique_tags(bsr)]
+
+    md = ["# tapdecay bridge report: the 1/N law, the launch assumption, the eps^D rule", "",
+          f"Generated by `postprocess/report.py` (tapdecay "
+          f"{tdio.to_str(dem_res[0]['attrs'].get('tapdecay_version', '?')) if dem_res else '?'}). "
+          f"Every number below is read from the file named next to it; rules: "
+          f"**holds** if within {Z_HOLDS:g} combined sigma of the claim, **holds approximately** "
+          f"if within {REL_APPROX:.0%} of it, else **fails** (docs/bridge.md).", ""]
+    verdicts = []
+
+    lines, dem_est = beta_section("## 1. The 1/N law: tau_r = alpha/N^beta + gamma (Eq. 5)\n\n"
+                                  "### 1a. DEM (1D sets of issue #2)", dem_res, dem_lab,
+                                  args.bootstrap, args.out, "beta_dem.png", "DEM")
+    md += lines
+    lines, bsr_est = beta_section("### 1b. Continuum (BSR)", bsr_res, bsr_lab, args.bootstrap,
+                                  args.out, "beta_bsr.png", "BSR")
+    md += lines
+    for name, est, src in (("DEM", dem_est, dem), ("BSR", bsr_est, bsr)):
+        where = ", ".join(f"`{p}`" for p in src) or "no data"
+        if est is None:
+            verdicts += [(f"1/N law, beta = 1 ({name})", "not available", "no sweep"),
+                         (f"paper's beta = 0.84 +- 0.01 ({name})", "not available", "no sweep")]
+            continue
+        v, z = verdict(est["mean"], est["total"], 1.0)
+        verdicts.append((f"1/N law, beta = 1 ({name})", v,
+                         f"beta = {est['mean']:.4f} +- {est['total']:.4f} ({z:+.1f} sigma), {where}"))
+        v, z = verdict(est["mean"], est["total"], PAPER_BETA, PAPER_BETA_ERR)
+        verdicts.append((f"paper's beta = 0.84 +- 0.01 ({name})", v,
+                         f"beta = {est['mean']:.4f} +- {est['total']:.4f} ({z:+.1f} sigma), {where}"))
+        bt, bte = est["beta_gamma_theory"]
+        if math.isfinite(bt):
+            v, z = verdict(bt, bte, PAPER_BETA, PAPER_BETA_ERR)
+            verdicts.append((f"paper's beta, gamma held at Eq. 7 ({name})", v,
+                             f"beta = {bt:.4f} +- {bte:.4f} (sem over sets; {z:+.1f} sigma), {where}"))
+
+    lines, ratios = launch_section(dem_res + bsr_res, dem_lab + bsr_lab)
+    md += lines
+    if dem_res:
+        r = np.concatenate([np.asarray(x["points"]["launch_velocity_mean"], float) /
+                            np.asarray(x["points"]["v_peak"], float) for x in dem_res])
+        r = r[np.isfinite(r)]
+        v, _ = verdict(float(r.mean()), float(r.std(ddof=1)), 1.0)
+        verdicts.append(("launch at v_peak (DEM)", v,
+                         f"launch/v_peak = {r.mean():.3f} (range {r.min():.3f}-{r.max():.3f}, "
+                         f"{r.size} points), {', '.join(f'`{p}`' for p in dem)}"))
+        rows = [x for x in dem_est["rows"] if x["usable"] and not x["duplicate"]]
+        g_fit = np.array([x["gamma"] for x in rows])
+        g_th = np.array([x["gamma_theory"] for x in rows])
+        g_l = np.array([x["gamma_launch"] for x in rows])
+        md += [f"Fitted gamma (free) against Eq. 7 over the {len(rows)} DEM sets: "
+               f"gamma_fit/gamma_Eq7 from {np.min(g_fit / g_th):.3g} to {np.max(g_fit / g_th):.3g}; "
+               f"gamma with the measured launch speed, 2 v_launch/g, is "
+               f"{np.mean(g_l / g_th):.3f} x Eq. 7 on average. Holding gamma at Eq. 7 gives "
+               f"beta = {fmt_pm(*dem_est['beta_gamma_theory'])}, at 2 v_launch/g "
+               f"beta = {fmt_pm(*dem_est['beta_gamma_launch'])} (mean +- sem over the sets).", ""]
+        n_neg = int(np.sum(g_fit < 0))
+        v = "fails" if n_neg > 0 else verdict(float(np.mean(g_fit / g_th)),
+                                              float(np.std(g_fit / g_th, ddof=1)), 1.0)[0]
+        verdicts.append(("free-fit gamma = 2 v_peak/g (Eq. 7) (DEM)", v,
+                         f"{n_neg} of {len(rows)} sets fit gamma < 0; ratio "
+                         f"{np.min(g_fit / g_th):.3g}..{np.max(g_fit / g_th):.3g}"))
+
+    lines, vd = eps_d_section(eps_d)
+    md += lines
+    verdicts += vd
+
+    md += ["## 4. DEM against the continuum on one scene", ""]
+    table = os.path.join(cmp_dir, "compare_table.md")
+    if os.path.exists(table):
+        with open(table) as fh:
+            md += [fh.read(), ""]
+        for png in ("compare_energy.png", "compare_spacetime.png"):
+            src = os.path.join(cmp_dir, png)
+            if os.path.exists(src):
+                shutil.copy(src, os.path.join(args.out, png))
+                md += [f"![{png}]({png})", ""]
+    else:
+        md += [f"Not available: no `{table}` (`compare.py case cases/bridge_compare.toml -o "
+               f"{cmp_dir}`, or --run).", ""]
+    if dem_res and bsr_res:
+        png = os.path.join(args.out, "beta_both.png")
+        compare.plot_sweeps(dem_res[:1] + bsr_res, dem_lab[:1] + bsr_lab, png)
+        md += ["tau_r(N) of both engines side by side:", "", "![beta_both](beta_both.png)", ""]
+
+    md += ["## 5. Kernel calibration", ""]
+    cal = read_calibration(cal_dir)
+    if cal is None:
+        md += [f"Not available: no `{cal_dir}/calibration.json` (`calibrate.py`, or --run).", ""]
+        verdicts.append(("one kernel parameter reproduces the DEM's E(t) (BSR)", "not available",
+                         "no calibration"))
+    else:
+        with open(os.path.join(cal_dir, "calibration.md")) as fh:
+            md += [fh.read(), ""]
+        src = os.path.join(cal_dir, "calibration.png")
+        if os.path.exists(src):
+            shutil.copy(src, os.path.join(args.out, "calibration.png"))
+            md += ["![calibration](calibration.png)", ""]
+        tv = max(cal["validate_objective"], cal["train_objective"])
+        taus = [abs(e["tau_r_rel_err"]) for e in cal["validate"]]
+        v = "holds" if tv <= 0.1 else ("holds approximately" if tv <= 0.3 else "fails")
+        verdicts.append((f"one kernel parameter ({cal['param_name']}) reproduces the DEM's E(t) "
+                         "over N (BSR)", v,
+                         f"{cal['param_name']} = {cal['best']:.4g}; mean rel. L2 of ln E "
+                         f"training {cal['train_objective']:.3f}, validation "
+                         f"{cal['validate_objective']:.3f} (rule: <= 0.1 holds, <= 0.3 approx.); "
+                         f"validation |tau_r error| up to {max(taus):.2f}, `{cal_dir}/calibration.json`"))
+
+    md += ["## 6. Verdicts", "", "| claim | verdict | evidence |", "|---|---|---|"]
+    md += [f"| {c} | **{v}** | {e} |" for c, v, e in verdicts]
+    md += ["", "Not verified here: anything the inputs above do not contain (the sections say "
+           "\"not available\" where a sweep is missing). Wall time of the runs behind the inputs: "
+           + ", ".join(f"`{r['path']}` {np.nansum(np.asarray(tdio.read_results(r['path'], runs=('wall_time_s',))['runs']['wall_time_s'], float)):.0f} s"
+                       for r in dem_res + bsr_res) + " (sum over the runs, one core).", ""]
+    path = os.path.join(args.out, "report.md")
+    with open(path, "w") as fh:
+        fh.write("\n".join(md))
+    sys.stdout.write(f"wrote {path}\n")
+    for c, v, e in verdicts:
+        sys.stdout.write(f"  {v:20s} {c}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    tdio.run_cli(main)
