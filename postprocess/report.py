@@ -46,12 +46,15 @@ REL_APPROX = 0.10  # else within 10 % of the claim: holds approximately; else fa
 # --------------------------------------------------------------------------- verdicts
 
 def verdict(value, err, claim, claim_err=0.0, rel_approx=REL_APPROX, z_holds=Z_HOLDS):
-    """'holds' / 'holds approximately' / 'fails' / 'not available', and the z score."""
+    """'holds' / 'holds approximately' / 'fails' / 'inconclusive' (within z_holds sigma, but the
+    combined error exceeds rel_approx of the claim) / 'not available', and the z score."""
     if not (math.isfinite(value) and math.isfinite(claim)):
         return "not available", float("nan")
     comb = math.hypot(err if math.isfinite(err) else 0.0, claim_err or 0.0)
     z = (value - claim) / comb if comb > 0 else (0.0 if value == claim else math.inf)
     if abs(z) <= z_holds:
+        if claim != 0 and comb > rel_approx * abs(claim):
+            return "inconclusive", z  # consistent, but the error bar spans more than +-10 %
         return "holds", z
     if claim != 0 and abs(value - claim) <= rel_approx * abs(claim):
         return "holds approximately", z
@@ -145,8 +148,9 @@ def beta_estimate(results_list, labels, n_boot):
     out["sem"] = float(betas.std(ddof=1) / math.sqrt(n)) if n > 1 else (
         use[0]["beta_err"] if n == 1 else float("nan"))
     if rep_cols:
-        means = np.nanmean(np.column_stack(rep_cols), axis=1)
-        out["boot"] = float(np.nanstd(means, ddof=1))
+        cols = np.column_stack(rep_cols)
+        means = cols[np.all(np.isfinite(cols), axis=1)].mean(axis=1)  # replicates fitted in full
+        out["boot"] = float(np.std(means, ddof=1)) if means.size > 1 else float("nan")
     else:
         out["boot"] = float("nan")
     out["total"] = math.hypot(out["sem"], out["boot"] if math.isfinite(out["boot"]) else 0.0)
@@ -424,7 +428,9 @@ def main(argv=None):
           f"{tdio.to_str(dem_res[0]['attrs'].get('tapdecay_version', '?')) if dem_res else '?'}). "
           f"Every number below is read from the file named next to it; rules: "
           f"**holds** if within {Z_HOLDS:g} combined sigma of the claim, **holds approximately** "
-          f"if within {REL_APPROX:.0%} of it, else **fails** (docs/bridge.md).", ""]
+          f"if within {REL_APPROX:.0%} of it, else **fails**; **inconclusive** if within "
+          f"{Z_HOLDS:g} sigma but with an error bar wider than {REL_APPROX:.0%} of the claim "
+          "(docs/bridge.md).", ""]
     verdicts = []
 
     lines, dem_est = beta_section("## 1. The 1/N law: tau_r = alpha/N^beta + gamma (Eq. 5)\n\n"

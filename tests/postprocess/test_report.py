@@ -32,6 +32,7 @@ class Verdict(unittest.TestCase):
         v, z = report.verdict(0.82, 0.01, 0.84, 0.01)
         self.assertEqual(v, "holds")
         self.assertAlmostEqual(z, -0.02 / math.sqrt(2e-4))
+        self.assertEqual(report.verdict(0.41, 0.24, 0.84, 0.01)[0], "inconclusive")
         self.assertEqual(report.verdict(float("nan"), 0.1, 1.0)[0], "not available")
 
 

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The bridge's verdict report (issue #5, docs/bridge.md "The verdict report"):
+#   bash scripts/report.sh OUTDIR [report.py options, e.g. --runs-dir runs --run missing]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+out=${1:?usage: scripts/report.sh OUTDIR [report.py options]}
+shift
+exec /usr/bin/python3 postprocess/report.py --out "$out" "$@"
