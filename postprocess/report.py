@@ -377,7 +377,7 @@ def run_missing(args):
             continue
         tapdecay_sweep(exe, case, args.runs_dir, force)
     case = os.path.join(ROOT, "cases", "bridge_compare.toml")
-    cmp_dir = args.compare or os.path.join(args.runs_dir, "compare")
+    cmp_dir = os.path.join(args.runs_dir, "compare")
     if force or not os.path.exists(os.path.join(cmp_dir, "compare_table.md")):
         compare.cmd_case(case, cmp_dir, [], exe)
     cal_dir = args.calibration or os.path.join(args.runs_dir, "calibration")
@@ -396,7 +396,8 @@ def main(argv=None):
     ap.add_argument("--bsr", nargs="*", default=None)
     ap.add_argument("--eps-d", nargs="*", default=None)
     ap.add_argument("--calibration", default=None)
-    ap.add_argument("--compare", default=None)
+    ap.add_argument("--compare", nargs="*", default=None,
+                    help="compare.py output folders (default: RUNS/compare, RUNS/compare_calibrated)")
     ap.add_argument("--run", choices=("missing", "all"), default=None)
     ap.add_argument("--bootstrap", type=int, default=200)
     ap.add_argument("--tapdecay", default=None)
@@ -413,7 +414,9 @@ def main(argv=None):
     eps_d = args.eps_d if args.eps_d is not None else sorted(glob.glob(os.path.join(rd, "*",
                                                                                "results.h5")))
     cal_dir = args.calibration or os.path.join(rd, "calibration")
-    cmp_dir = args.compare or os.path.join(rd, "compare")
+    cmp_dirs = args.compare if args.compare else [
+        d for d in (os.path.join(rd, "compare"), os.path.join(rd, "compare_calibrated"))
+        if os.path.isdir(d)] or [os.path.join(rd, "compare")]
     os.makedirs(args.out, exist_ok=True)
 
     need = ("point", "set", "n_particles", "tau_r_mean", "tau_r_std", "launch_velocity_mean",
@@ -493,25 +496,35 @@ def main(argv=None):
                                               float(np.std(g_fit / g_th, ddof=1)), 1.0)[0]
         verdicts.append(("free-fit gamma = 2 v_peak/g (Eq. 7) (DEM)", v,
                          f"{n_neg} of {len(rows)} sets fit gamma < 0; ratio "
-                         f"{np.min(g_fit / g_th):.3g}..{np.max(g_fit / g_th):.3g}"))
+                         f"{np.min(g_fit / g_th):.3g}..{np.max(g_fit / g_th):.3g}, "
+                         + ", ".join(f"`{p}`" for p in dem)))
 
     lines, vd = eps_d_section(eps_d)
     md += lines
     verdicts += vd
 
     md += ["## 4. DEM against the continuum on one scene", ""]
-    table = os.path.join(cmp_dir, "compare_table.md")
-    if os.path.exists(table):
+    for k, cmp_dir in enumerate(cmp_dirs):
+        table = os.path.join(cmp_dir, "compare_table.md")
+        if not os.path.exists(table):
+            md += [f"Not available: no `{table}` (`compare.py case cases/bridge_compare.toml -o "
+                   f"{cmp_dir}`, or --run).", ""]
+            continue
+        bsr_file = os.path.join(cmp_dir, "bsr.h5")
+        if os.path.exists(bsr_file):
+            case = tomllib.loads(tdio.to_str(tdio.read_run(bsr_file, summary=(), series=())
+                                             ["attrs"].get("case", "")))
+            b = case.get("bsr", {})
+            md += [f"### 4.{k + 1} `{cmp_dir}`: BSR kernel {b.get('kernel', '?')}, parameters "
+                   f"\"{b.get('kernel_parameters', '') or 'defaults'}\"", ""]
         with open(table) as fh:
             md += [fh.read(), ""]
         for png in ("compare_energy.png", "compare_spacetime.png"):
             src = os.path.join(cmp_dir, png)
             if os.path.exists(src):
-                shutil.copy(src, os.path.join(args.out, png))
-                md += [f"![{png}]({png})", ""]
-    else:
-        md += [f"Not available: no `{table}` (`compare.py case cases/bridge_compare.toml -o "
-               f"{cmp_dir}`, or --run).", ""]
+                name = f"{os.path.splitext(png)[0]}_{k + 1}.png"
+                shutil.copy(src, os.path.join(args.out, name))
+                md += [f"![{name}]({name})", ""]
     if dem_res and bsr_res:
         png = os.path.join(args.out, "beta_both.png")
         compare.plot_sweeps(dem_res[:1] + bsr_res, dem_lab[:1] + bsr_lab, png)
