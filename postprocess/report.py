@@ -172,13 +172,15 @@ def beta_estimate(results_list, labels, n_boot):
 
 # --------------------------------------------------------------------------- eps^D
 
-LATERAL_KEYS = ("width_over_d", "depth_over_d", "length_over_d", "lx_over_d", "ly_over_d",
-                "l1_over_d", "l2_over_d")
+# The lateral sizes over d of each scene (docs/cases.md of issue #4: box3d is L1 x L2, slot2d
+# L1 x d, so its scene.width_y_over_d, present in every resolved case, is not used).
+MIN_POINTS_D = 3  # a D from fewer points is not reported
+LATERAL_KEYS = {"box3d": ("width_x_over_d", "width_y_over_d"), "slot2d": ("width_x_over_d",)}
 
 
-def lateral_columns(case_text, points):
+def lateral_columns(case_text, points, kind="box3d"):
     """N_c = product of the lateral sizes over d (from the swept columns of /points or the case's
-    [scene] keys named in LATERAL_KEYS); None with the reason if none is found."""
+    [scene] keys named in LATERAL_KEYS[kind]); None with the reason if none is found."""
     try:
         case = tomllib.loads(case_text)
     except tomllib.TOMLDecodeError as exc:
@@ -187,7 +189,8 @@ def lateral_columns(case_text, points):
     n = points["_n"]
     nc = np.ones(n)
     found = []
-    for key in LATERAL_KEYS:
+    keys = LATERAL_KEYS.get(kind, ())
+    for key in keys:
         col = f"scene.{key}"
         if col in points:
             nc *= np.asarray(points[col], dtype=float)
@@ -196,7 +199,7 @@ def lateral_columns(case_text, points):
             nc *= float(scene[key])
             found.append(key)
     if not found:
-        return None, ("no lateral size among scene." + ", scene.".join(LATERAL_KEYS)
+        return None, ("no lateral size among scene." + ", scene.".join(keys)
                       + f" (scene keys: {', '.join(sorted(scene))})")
     return nc, ", ".join(found)
 
@@ -259,7 +262,7 @@ def eps_d_section(paths):
             continue
         for p, res, case in found[kind]:
             pts = res["points"]
-            nc, why = lateral_columns(case, pts)
+            nc, why = lateral_columns(case, pts, kind)
             if nc is None:
                 lines.append(f"- {kind} `{p}`: found, but N_c is not derivable: {why}. "
                              "Not evaluated.")
@@ -268,6 +271,12 @@ def eps_d_section(paths):
             tau = np.asarray(pts["tau_r_mean"], dtype=float)
             sem = np.asarray(pts.get("tau_r_sem", np.zeros_like(tau)), dtype=float)
             ok = np.isfinite(tau) & (tau > 0)
+            if ok.sum() < MIN_POINTS_D:
+                why = f"{int(ok.sum())} point(s) at rest, fewer than {MIN_POINTS_D} to fit D"
+                lines.append(f"- {kind} `{p}`: found, {why}. Not evaluated.")
+                verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", "not available",
+                                 f"{why}, `{p}`"))
+                continue
             fit = fit_dimension(np.asarray(pts["restitution"], dtype=float)[ok],
                                 np.asarray(pts["v_peak"], dtype=float)[ok],
                                 float(np.asarray(pts["threshold"], dtype=float)[0]),

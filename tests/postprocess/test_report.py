@@ -52,10 +52,13 @@ class Dimension(unittest.TestCase):
         self.assertGreater(fit["spread"], 0.005)
 
     def test_lateral_columns_from_the_case_or_the_points(self):
-        pts = {"_n": 2, "scene.width_over_d": np.array([10.0, 20.0])}
-        nc, why = report.lateral_columns('[scene]\ntype = "box3d"\ndepth_over_d = 5\n', pts)
+        pts = {"_n": 2, "scene.width_x_over_d": np.array([10.0, 20.0])}
+        case = '[scene]\ntype = "box3d"\nwidth_y_over_d = 5\n'
+        nc, why = report.lateral_columns(case, pts, "box3d")
         np.testing.assert_allclose(nc, [50.0, 100.0])
-        nc, why = report.lateral_columns('[scene]\ntype = "box3d"\n', {"_n": 1})
+        nc, why = report.lateral_columns(case, pts, "slot2d")  # L2 = d: width_y not used
+        np.testing.assert_allclose(nc, [10.0, 20.0])
+        nc, why = report.lateral_columns('[scene]\ntype = "box3d"\n', {"_n": 1}, "box3d")
         self.assertIsNone(nc)
         self.assertIn("no lateral size", why)
 
