@@ -104,12 +104,37 @@ class Runner:
                 "dem_file": a["path"], "bsr_file": b["path"]}
 
 
-def calibrate(runner, train, validate, lo, hi, n_grid):
+OBJECTIVES = {
+    # mean over N of the relative L2 distance of ln E (compare.rel_l2_ln_energy)
+    "lnE": lambda e: e["rel_l2_lnE"],
+    # mean over N of |ln(tau_r BSR / tau_r DEM)|
+    "tau_r": lambda e: abs(math.log(e["tau_r_bsr"] / e["tau_r_dem"]))
+    if e["tau_r_bsr"] > 0 and e["tau_r_dem"] > 0 else float("nan"),
+}
+
+
+OBJECTIVE_LABELS = {"lnE": "mean rel. L2 of ln E", "tau_r": "mean |ln(tau_r BSR / tau_r DEM)|"}
+
+
+def summary_errors(result):
+    """Mean rel. L2 of ln E and mean |relative tau_r error| of the training and validation runs
+    at the calibrated value, whatever the objective."""
+    out = {}
+    for key in ("train", "validate"):
+        rows = result[key]
+        out[f"{key}_l2"] = float(np.mean([e["rel_l2_lnE"] for e in rows])) if rows else math.nan
+        out[f"{key}_tau"] = float(np.mean([abs(e["tau_r_rel_err"]) for e in rows])) if rows \
+            else math.nan
+    return out
+
+
+def calibrate(runner, train, validate, lo, hi, n_grid, objective_name="lnE"):
     evals = []
+    score = OBJECTIVES[objective_name]
 
     def objective(p):
         errs = [runner.errors(n, p) for n in train]
-        evals.append({"param": p, "objective": float(np.mean([e["rel_l2_lnE"] for e in errs])),
+        evals.append({"param": p, "objective": float(np.mean([score(e) for e in errs])),
                       "runs": errs})
         sys.stdout.write(f"  {runner.param} = {p:.4g}: mean rel L2 = {evals[-1]['objective']:.4f}"
                          f"  tau_r(BSR)/tau_r(DEM) = "
@@ -123,7 +148,8 @@ def calibrate(runner, train, validate, lo, hi, n_grid):
     val_errs = [runner.errors(n, p_best) for n in validate]
     return {"param_name": runner.param, "target": runner.target, "lo": lo, "hi": hi,
             "best": p_best, "train_objective": f_best,
-            "validate_objective": float(np.mean([e["rel_l2_lnE"] for e in val_errs]))
+            "objective": objective_name,
+            "validate_objective": float(np.mean([score(e) for e in val_errs]))
             if val_errs else float("nan"),
             "train": train_errs, "validate": val_errs, "evaluations": evals,
             "case": runner.case, "sets": runner.sets}
@@ -141,8 +167,13 @@ def write_outputs(result, runner, out):
         for e in rows:
             lines.append(f"| {label} | {e['n']} | {e['rel_l2_lnE']:.4f} | {e['tau_r_dem']:.4g} | "
                          f"{e['tau_r_bsr']:.4g} | {e['tau_r_rel_err']:+.3f} | `{e['bsr_file']}` |")
-    lines += ["", f"Mean rel. L2 of ln E: training {result['train_objective']:.4f}, "
-                  f"validation {result['validate_objective']:.4f}", ""]
+    label = OBJECTIVE_LABELS[result.get("objective", "lnE")]
+    stats = summary_errors(result)
+    lines += ["", f"Objective ({label}): training {result['train_objective']:.4f}, "
+                  f"validation {result['validate_objective']:.4f}.",
+              f"Mean rel. L2 of ln E: training {stats['train_l2']:.4f}, validation "
+              f"{stats['validate_l2']:.4f}; mean |tau_r error|: training "
+              f"{stats['train_tau']:.3f}, validation {stats['validate_tau']:.3f}.", ""]
     md = "\n".join(lines)
     with open(os.path.join(out, "calibration.md"), "w") as fh:
         fh.write(md)
@@ -152,7 +183,7 @@ def write_outputs(result, runner, out):
     ax0.semilogx([e["param"] for e in ev], [e["objective"] for e in ev], "o-")
     ax0.axvline(result["best"], color="k", ls=":")
     ax0.set_xlabel(result["param_name"])
-    ax0.set_ylabel("mean rel. L2 of ln E (training N)")
+    ax0.set_ylabel(f"{OBJECTIVE_LABELS[result.get('objective', 'lnE')]} (training N)")
     for rows, ls in ((result["train"], "-"), (result["validate"], "--")):
         for e in rows:
             a = compare.load_energy(e["dem_file"])
@@ -181,6 +212,8 @@ def main(argv=None):
     ap.add_argument("--lo", type=float, default=1e-8)
     ap.add_argument("--hi", type=float, default=1e-4)
     ap.add_argument("--grid", type=int, default=5)
+    ap.add_argument("--objective", choices=sorted(OBJECTIVES), default="lnE",
+                    help="lnE: mean rel. L2 of ln E (default); tau_r: mean |ln(tau_BSR/tau_DEM)|")
     ap.add_argument("--out", default="runs/calibration")
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--tapdecay", default=None)
@@ -188,7 +221,7 @@ def main(argv=None):
     exe = compare.find_tapdecay(args.tapdecay)
     runner = Runner(args.case, args.out, args.set, args.target, args.param, exe)
     result = calibrate(runner, parse_n(args.train), parse_n(args.validate), args.lo, args.hi,
-                       args.grid)
+                       args.grid, args.objective)
     sys.stdout.write(write_outputs(result, runner, args.out))
     return 0
 

@@ -31,6 +31,7 @@ import tomllib
 import numpy as np
 
 import beta_table
+import calibrate
 import compare
 import tdio
 
@@ -389,7 +390,7 @@ def run_missing(args):
     cmp_dir = os.path.join(args.runs_dir, "compare")
     if force or not os.path.exists(os.path.join(cmp_dir, "compare_table.md")):
         compare.cmd_case(case, cmp_dir, [], exe)
-    cal_dir = args.calibration or os.path.join(args.runs_dir, "calibration")
+    cal_dir = os.path.join(args.runs_dir, "calibration")
     if force or not os.path.exists(os.path.join(cal_dir, "calibration.json")):
         subprocess.run([sys.executable, os.path.join(HERE, "calibrate.py"), case, "--out",
                         cal_dir, "--tapdecay", exe], check=True)
@@ -404,7 +405,9 @@ def main(argv=None):
     ap.add_argument("--dem", nargs="*", default=None)
     ap.add_argument("--bsr", nargs="*", default=None)
     ap.add_argument("--eps-d", nargs="*", default=None)
-    ap.add_argument("--calibration", default=None)
+    ap.add_argument("--calibration", nargs="*", default=None,
+                    help="calibrate.py output folders (default: RUNS/calibration, "
+                         "RUNS/calibration_tau)")
     ap.add_argument("--compare", nargs="*", default=None,
                     help="compare.py output folders (default: RUNS/compare, RUNS/compare_calibrated)")
     ap.add_argument("--run", choices=("missing", "all"), default=None)
@@ -422,7 +425,9 @@ def main(argv=None):
                     os.path.join(rd, "bsr_calibrated", "results.h5")) if os.path.exists(p)]
     eps_d = args.eps_d if args.eps_d is not None else sorted(glob.glob(os.path.join(rd, "*",
                                                                                "results.h5")))
-    cal_dir = args.calibration or os.path.join(rd, "calibration")
+    cal_dirs = args.calibration if args.calibration else [
+        d for d in (os.path.join(rd, "calibration"), os.path.join(rd, "calibration_tau"))
+        if os.path.isdir(d)] or [os.path.join(rd, "calibration")]
     cmp_dirs = args.compare if args.compare else [
         d for d in (os.path.join(rd, "compare"), os.path.join(rd, "compare_calibrated"))
         if os.path.isdir(d)] or [os.path.join(rd, "compare")]
@@ -540,27 +545,36 @@ def main(argv=None):
         md += ["tau_r(N) of both engines side by side:", "", "![beta_both](beta_both.png)", ""]
 
     md += ["## 5. Kernel calibration", ""]
-    cal = read_calibration(cal_dir)
-    if cal is None:
-        md += [f"Not available: no `{cal_dir}/calibration.json` (`calibrate.py`, or --run).", ""]
-        verdicts.append(("one kernel parameter reproduces the DEM's E(t) (BSR)", "not available",
-                         "no calibration"))
-    else:
+    cal_found = False
+    for cal_dir in cal_dirs:
+        cal = read_calibration(cal_dir)
+        if cal is None:
+            md += [f"Not available: no `{cal_dir}/calibration.json` (`calibrate.py`, or --run).",
+                   ""]
+            continue
+        cal_found = True
+        md += [f"### `{cal_dir}` (objective: {cal.get('objective', 'lnE')})", ""]
         with open(os.path.join(cal_dir, "calibration.md")) as fh:
             md += [fh.read(), ""]
         src = os.path.join(cal_dir, "calibration.png")
         if os.path.exists(src):
-            shutil.copy(src, os.path.join(args.out, "calibration.png"))
-            md += ["![calibration](calibration.png)", ""]
-        tv = max(cal["validate_objective"], cal["train_objective"])
+            name = f"calibration_{len([l for l in md if l.startswith('![calibration')]) + 1}.png"
+            shutil.copy(src, os.path.join(args.out, name))
+            md += [f"![calibration]({name})", ""]
+        st = calibrate.summary_errors(cal)
+        tv = max(st["train_l2"], st["validate_l2"])
         taus = [abs(e["tau_r_rel_err"]) for e in cal["validate"]]
         v = "holds" if tv <= 0.1 else ("holds approximately" if tv <= 0.3 else "fails")
         verdicts.append((f"one kernel parameter ({cal['param_name']}) reproduces the DEM's E(t) "
-                         "over N (BSR)", v,
+                         f"over N (BSR; fitted on {cal.get('objective', 'lnE')})", v,
                          f"{cal['param_name']} = {cal['best']:.4g}; mean rel. L2 of ln E "
-                         f"training {cal['train_objective']:.3f}, validation "
-                         f"{cal['validate_objective']:.3f} (rule: <= 0.1 holds, <= 0.3 approx.); "
-                         f"validation |tau_r error| up to {max(taus):.2f}, `{cal_dir}/calibration.json`"))
+                         f"training {st['train_l2']:.3f}, validation {st['validate_l2']:.3f} "
+                         f"(rule: <= 0.1 holds, <= 0.3 approx.); mean |tau_r error| training "
+                         f"{st['train_tau']:.2f}, validation {st['validate_tau']:.2f} (largest "
+                         f"{max(taus) if taus else math.nan:.2f}), `{cal_dir}/calibration.json`"))
+    if not cal_found:
+        verdicts.append(("one kernel parameter reproduces the DEM's E(t) (BSR)", "not available",
+                         "no calibration"))
 
     md += ["## 6. Verdicts", "", "| claim | verdict | evidence |", "|---|---|---|"]
     md += [f"| {c} | **{v}** | {e} |" for c, v, e in verdicts]

@@ -161,6 +161,14 @@ class Calibration(unittest.TestCase):
         self.assertLess(res["validate_objective"], 0.03)
         self.assertEqual([e["n"] for e in res["validate"]], [3, 5, 8])
 
+    def test_calibration_on_tau_r_recovers_the_parameter(self):
+        res = calibrate.calibrate(FakeRunner(), [2, 4], [3], 1e-8, 1e-4, 5, "tau_r")
+        self.assertAlmostEqual(math.log10(res["best"]), math.log10(FakeRunner.P0), delta=0.01)
+        self.assertEqual(res["objective"], "tau_r")
+        stats = calibrate.summary_errors(res)
+        self.assertLess(stats["validate_tau"], 0.03)
+        self.assertLess(stats["validate_l2"], 0.03)
+
 
 class Figures(unittest.TestCase):
     def test_plot_runs_writes_a_png(self):
