@@ -310,9 +310,38 @@ def read_bsr_density(path, edges):
     return t, rho
 
 
+def bsr_top(path):
+    """Highest point the BSR column reaches (Lagrangian: top node plus half a node spacing;
+    Eulerian: top of the highest cell with mass); NaN without /profiles."""
+    with tdio.open_h5(path) as f:
+        if "profiles" not in f:
+            return float("nan")
+        g = f["profiles"]
+        if "z" in g:
+            z = g["z"][()]
+            gap = np.max(z[:, -1] - z[:, -2]) if z.shape[1] > 1 else 0.0
+            return float(np.max(z[:, -1]) + 0.5 * gap)
+        c = g["cell_centre"][()]
+        has = np.any(g["rho"][()] > 0, axis=0)
+        h = c[1] - c[0] if c.size > 1 else 0.0
+        return float(c[has].max() + 0.5 * h) if has.any() else float("nan")
+
+
+def extend_edges(edges, rho, top):
+    """Cells of the same width continued up to ``top`` (rho padded with zeros)."""
+    if not math.isfinite(top) or top <= edges[-1]:
+        return edges, rho
+    h = edges[-1] - edges[-2]
+    extra = int(math.ceil((top - edges[-1]) / h))
+    edges = np.concatenate([edges, edges[-1] + h * np.arange(1, extra + 1)])
+    rho = np.concatenate([rho, np.zeros((rho.shape[0], extra))], axis=1)
+    return edges, rho
+
+
 def plot_spacetime(dem_path, bsr_path, png, tmax=None):
     plt = _plt()
     t1, edges, rho1 = read_cg_density(dem_path)
+    edges, rho1 = extend_edges(edges, rho1, bsr_top(bsr_path))
     top = edges[-1]
     t2, rho2 = read_bsr_density(bsr_path, edges)
     tmax = tmax or max(t1[-1], t2[-1])

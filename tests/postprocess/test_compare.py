@@ -110,6 +110,15 @@ class Density(unittest.TestCase):
         outside = (mid < 0.01 - 1e-9) | (mid > 0.03 + 1e-9)
         self.assertLess(float(np.max(np.abs(rho[outside]))), 1e-9 * m / h)
 
+    def test_extend_edges_keeps_the_spacing_and_pads_with_zeros(self):
+        edges = np.linspace(0.0, 1.0, 11)
+        rho = np.ones((3, 10))
+        e2, r2 = compare.extend_edges(edges, rho, 1.25)
+        np.testing.assert_allclose(e2[-4:], [1.0, 1.1, 1.2, 1.3])
+        self.assertEqual(r2.shape, (3, 13))
+        self.assertEqual(float(r2[:, 10:].sum()), 0.0)
+        self.assertIs(compare.extend_edges(edges, rho, 0.5)[0], edges)
+
     def test_missing_groups_are_reported(self):
         with tempfile.TemporaryDirectory() as d:
             path = os.path.join(d, "empty.h5")
