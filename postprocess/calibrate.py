@@ -136,7 +136,7 @@ def calibrate(runner, train, validate, lo, hi, n_grid, objective_name="lnE"):
         errs = [runner.errors(n, p) for n in train]
         evals.append({"param": p, "objective": float(np.mean([score(e) for e in errs])),
                       "runs": errs})
-        sys.stdout.write(f"  {runner.param} = {p:.4g}: mean rel L2 = {evals[-1]['objective']:.4f}"
+        sys.stdout.write(f"  {runner.param} = {p:.4g}: objective = {evals[-1]['objective']:.4f}"
                          f"  tau_r(BSR)/tau_r(DEM) = "
                          + ", ".join(f"{e['tau_r_bsr'] / e['tau_r_dem']:.3g}" for e in errs)
                          + "\n")
