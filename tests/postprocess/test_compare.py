@@ -179,6 +179,38 @@ class Calibration(unittest.TestCase):
         self.assertLess(stats["validate_l2"], 0.03)
 
 
+class CommandLine(unittest.TestCase):
+    """compare.py as a subprocess on synthetic run and results files (synthetic.py)."""
+
+    def run_cli(self, *args):
+        import subprocess
+        return subprocess.run([sys.executable, os.path.join(POST, "compare.py"), *args],
+                              capture_output=True, text=True,
+                              env=dict(os.environ, MPLBACKEND="Agg"))
+
+    def test_runs_and_sweeps(self):
+        sys.path.insert(0, HERE)
+        import synthetic
+        with tempfile.TemporaryDirectory() as d:
+            a, b = os.path.join(d, "a.h5"), os.path.join(d, "b.h5")
+            synthetic.write_run(a, n=5)
+            synthetic.write_run(b, n=8)
+            p = self.run_cli("runs", a, b, "-o", d)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            self.assertIn("| tau_r (s) |", p.stdout)
+            self.assertGreater(os.path.getsize(os.path.join(d, "compare_energy.png")), 10000)
+            with open(os.path.join(d, "compare_table.csv")) as fh:
+                self.assertEqual(len(fh.read().strip().splitlines()), 6)
+            r = os.path.join(d, "results.h5")
+            synthetic.write_results(r)
+            p = self.run_cli("sweeps", r, r, "-o", d)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            self.assertTrue(os.path.exists(os.path.join(d, "compare_sweeps.png")))
+            p = self.run_cli("runs", a, os.path.join(d, "missing.h5"))
+            self.assertEqual(p.returncode, 2)
+            self.assertIn("no such file", p.stderr)
+
+
 class Figures(unittest.TestCase):
     def test_plot_runs_writes_a_png(self):
         with tempfile.TemporaryDirectory() as d:
