@@ -412,6 +412,11 @@ std::vector<std::string> validate_case(const core::Case& c) {
   // bridge (issue #5): throws InputError if [coarse_grain] cannot work with the case.
   const bool cg_unstored = bridge::cg_settings(c).enabled && !c.boolean("output.write_file");
   if (c.string("scene.engine") == "bsr") {
+    if (c.string("scene.type") != "column1d")
+      throw InputError(
+          {"scene.engine = \"bsr\": the continuum engine solves the 1D column only "
+           "(scene.type = \"column1d\"), not scene.type = \"" +
+           c.string("scene.type") + "\""});
     // Throw InputError for an invalid kernel, parameter or override.
     const bsr::BsrSettings s = bsr_settings(c);
     auto named = [](const char* key, const InputError& e) {
@@ -440,7 +445,10 @@ std::vector<std::string> validate_case(const core::Case& c) {
 }
 
 RunRecord run_case(const core::Case& c, const RunOptions& options) {
-  if (c.string("scene.engine") == "bsr") return run_bsr_case(c, options);
+  if (c.string("scene.engine") == "bsr") {
+    validate_case(c);
+    return run_bsr_case(c, options);
+  }
   const dem::DemParameters p = dem::dem_parameters(c);
   const auto start = std::chrono::steady_clock::now();
   RunRecord rec;

@@ -45,5 +45,18 @@ TEST(BsrEngine, InvalidKernelIsRefusedByTheCaseLoader) {
   EXPECT_THROW(core::Case::from_string("", "x", {"scene.engine=bsr", "bsr.kernel=lj"}), InputError);
 }
 
+// Regression: a box with engine = bsr ran a 1D column of all the box's particles.
+TEST(BsrEngine, OnlyTheColumnIsAContinuumScene) {
+  const core::Case c = core::Case::from_string(
+      "", "x", {"scene.engine=bsr", "scene.type=box3d", "scene.n_particles=50"});
+  try {
+    validate_case(c);
+    FAIL() << "no throw";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("scene.type"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(run_case(c, {}), InputError);
+}
+
 }  // namespace
 }  // namespace tapdecay::app
