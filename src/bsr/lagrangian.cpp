@@ -62,8 +62,16 @@ int LagrangianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
       return 1;
     }
   constexpr bool density = K::kind == KernelKind::density;
-  if constexpr (density) smoothed_density(base, y, rho_);
   const bool mirror = base_ == BaseTreatment::mirror;
+  // With the mirror base a node must stay above it: its image's push vanishes as the two meet
+  // (W'(0) = 0), and below the base the image would pull it further down.
+  if (mirror && !(y[0] > base.position)) {
+    std::ostringstream why;
+    why << "node 0 reached the mirror base (z = " << y[0] << " m, z_b = " << base.position << " m)";
+    failure_ = why.str();
+    return 1;
+  }
+  if constexpr (density) smoothed_density(base, y, rho_);
   for (std::size_t i = 0; i < n_; ++i) {
     ydot[2 * i] = y[2 * i + 1];
     ydot[2 * i + 1] =

@@ -219,6 +219,7 @@ TEST(Kernels, NewtonsThirdLaw) {
   expect_antisymmetric(make<PureBsr>(steel()));
   expect_antisymmetric(make<DensityAware>(steel()));
   expect_antisymmetric(make<DensityAware>(steel(), {{"viscosity_exponent", 0.0}}));
+  expect_antisymmetric(make<DensityAware>(steel(), {{"compression_only", 1.0}}));
   expect_antisymmetric(make<Smooth>(steel()));
 }
 
@@ -254,6 +255,7 @@ TEST(Kernels, ViscousPartsOnlyDissipate) {
   expect_only_dissipates(make<Smooth>(steel()), 0.3 * kD, 1.0);
   expect_only_dissipates(make<DensityAware>(steel()), 0.3 * kD, 1.3);
   expect_only_dissipates(make<DensityAware>(steel(), {{"viscosity_exponent", 0.0}}), 0.3 * kD, 0.5);
+  expect_only_dissipates(make<DensityAware>(steel(), {{"compression_only", 1.0}}), 0.3 * kD, 0.5);
   const WallKernel wall = make_wall_kernel(steel());
   for (double w : {-3.0, -0.1, 0.0, 0.2, 5.0}) EXPECT_LE(w * wall.theta_viscous(0.1 * kD, w), 0.0);
 }
@@ -526,7 +528,8 @@ TEST(Kernels, RegistryOverridesAndErrors) {
   // Every listed parameter can be overridden by its name.
   for (auto name : kernel_names()) {
     for (const auto& p : kernel_parameters(name, mat)) {
-      EXPECT_GT(p.default_value, 0.0) << name << "." << p.name;
+      // >= 0: flags such as compression_only default to 0.
+      EXPECT_GE(p.default_value, 0.0) << name << "." << p.name;
       EXPECT_NO_THROW(make_kernel(name, mat, {{std::string(p.name), p.default_value}}));
     }
   }

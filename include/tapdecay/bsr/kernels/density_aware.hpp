@@ -47,20 +47,29 @@ class DensityAware {
     // viscosity of a dilute gas, bounded (p = 0, mu everywhere, makes the Eulerian grid stiff
     // without bound next to vacuum), and a dilute gas nearly lossless, as free-flying particles.
     double viscosity_exponent = 2.0;
+    // 1: the viscosity acts only between approaching material (w s < 0), as a dashpot that never
+    // pulls; continuous in w (the force is proportional to w). 0 (default): also in tension.
+    double compression_only = 0.0;
 
     static Parameters from_material(const Material& m) {
       const NormalContact c = pair_contact(m);
-      return {bsr::close_packing_density(m), c.stiffness * m.diameter, c.damping * m.diameter,
-              default_radius_over_d * m.diameter, 2.0};
+      return {bsr::close_packing_density(m),
+              c.stiffness * m.diameter,
+              c.damping * m.diameter,
+              default_radius_over_d * m.diameter,
+              2.0,
+              0.0};
     }
-    static constexpr std::array<ParameterField<Parameters>, 5> fields() {
+    static constexpr std::array<ParameterField<Parameters>, 6> fields() {
       return {{{"close_packing_density", &Parameters::close_packing_density, "kg/m",
                 "rho_c, above which the pressure acts; default: m/d"},
                {"modulus", &Parameters::modulus, "N", "K, P = K (rho/rho_c - 1); default: k_n d"},
                {"viscosity", &Parameters::viscosity, "N s", "mu; default: zeta_n d"},
                {"radius", &Parameters::radius, "m", "r, support of the weight W; default: d"},
                {"viscosity_exponent", &Parameters::viscosity_exponent, "",
-                "p in mu(rho) = mu min(1, rho/rho_c)^p; 0: mu everywhere; default: 2"}}};
+                "p in mu(rho) = mu min(1, rho/rho_c)^p; 0: mu everywhere; default: 2"},
+               {"compression_only", &Parameters::compression_only, "",
+                "1: the viscosity acts only between approaching material; default 0"}}};
     }
     std::vector<std::string> problems() const {
       std::vector<std::string> p;
@@ -69,6 +78,8 @@ class DensityAware {
       check_positive(p, "viscosity", viscosity, true);
       check_positive(p, "radius", radius);
       check_positive(p, "viscosity_exponent", viscosity_exponent, true);
+      if (compression_only != 0.0 && compression_only != 1.0)
+        p.push_back("compression_only = " + std::to_string(compression_only) + " must be 0 or 1");
       return p;
     }
   };
@@ -144,6 +155,7 @@ class DensityAware {
   double theta_viscous(double s, double w, double rho_z, double rho_eta) const {
     const double mu = viscosity(rho_z) + viscosity(rho_eta);
     if (mu == 0.0 || !(rho_z > 0.0) || !(rho_eta > 0.0)) return 0.0;
+    if (p_.compression_only != 0.0 && w * s >= 0.0) return 0.0;  // separating: no pull
     return mu / (rho_z * rho_eta) * weight_derivative_over_s(s) * w;
   }
   double theta(double s, double w, double rho_z, double rho_eta) const {
