@@ -304,6 +304,12 @@ bsr::BsrSettings bsr_settings(const core::Case& c) {
   s.wall_overrides = bsr::parse_overrides(c.string("bsr.wall_parameters"), "bsr.wall_parameters");
   s.discretisation = bsr::parse_discretisation(c.string("bsr.discretisation"));
   s.reconstruction = bsr::parse_reconstruction(c.string("bsr.reconstruction"));
+  {
+    const std::string rr = c.string("bsr.rest_reference");
+    s.rest_reference = rr == "relaxed"   ? bsr::RestReference::relaxed
+                       : rr == "settled" ? bsr::RestReference::settled
+                                         : bsr::RestReference::automatic;
+  }
   s.base = c.string("bsr.base") == "mirror" ? bsr::BaseTreatment::mirror
                                             : bsr::BaseTreatment::wall_kernel;
   s.grid_height = c.real("bsr.grid_height_over_d") * c.real("particles.diameter");

@@ -148,6 +148,10 @@ std::vector<KeySpec> make_schema() {
           "The base: the DEM's wall law as a kernel at z_b(t), or a mirror (the material's image "
           "below the base enters the kernel; eps_w = eps; the Eulerian grid then moves with the "
           "base). docs/bsr.md."),
+      choice("bsr.rest_reference", "auto", {"auto", "relaxed", "settled"},
+             "At rest when E(t) is back within the threshold of the relaxed state, or of the state "
+             "the column settles in after the tap (kinetic energy below 0.1 x the threshold for "
+             "0.05 s); auto: relaxed (Lagrangian), settled (Eulerian)."),
       choice("bsr.reconstruction", "muscl", {"first_order", "muscl"},
              "Eulerian grid: piecewise-constant cells or minmod-limited linear reconstruction."),
       real("bsr.grid_height_over_d", 0.0, 0.0, 1e6, false, false, "d",

@@ -585,6 +585,38 @@ TEST(BsrEulerian, AgreesWithTheLagrangianGridOnATapWithTheMirrorBase) {
   EXPECT_NEAR(e.e_max / l.e_max, 1.0, 0.01);
 }
 
+// tau_r on both grids with the mirror base and the settled-state rest rule (bsr.rest_reference =
+// "settled": the Eulerian grid's numerical diffusion leaves the column in another state than the
+// relaxed one, ~1e-3 E0 above it). Measured (N = 3, eps = 0.9, A = d): Lagrangian 0.1914 s (4
+// nodes/d), 0.1909 s (8); Eulerian 0.2308 s (d/4), 0.2057 s (d/8): the Eulerian value approaches
+// the Lagrangian one at first order. Also a regression test: record lows of E(t) taken during the
+// tap's first contact steps made tau_r = 3e-8 s when the settled state lies above the relaxed one.
+TEST(BsrEulerian, RestTimeApproachesTheLagrangianOneWithTheMirrorBase) {
+  const Material m = steel(0.9);
+  auto run = [&](Discretisation d) {
+    BsrSettings s;
+    s.kernel = "density_aware";
+    s.discretisation = d;
+    s.base = BaseTreatment::mirror;
+    s.rest_reference = RestReference::settled;
+    s.n_particles = 3;
+    s.nodes_per_particle = 8;
+    s.max_time = 2.0;
+    s.sample_interval = 0.0;
+    return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  };
+  const BsrResult l = run(Discretisation::lagrangian), e = run(Discretisation::eulerian);
+  std::printf(
+      "[ measured ] mirror base, settled rule: tau_r lagrangian %.5g s, eulerian %.5g s "
+      "(%+.1f %%); settled state %.2e / %.2e E0 above the relaxed one\n",
+      l.tau_r, e.tau_r, 100.0 * (e.tau_r / l.tau_r - 1.0), l.final_rest_energy / l.e0,
+      e.final_rest_energy / e.e0);
+  ASSERT_TRUE(l.at_rest);
+  ASSERT_TRUE(e.at_rest);
+  EXPECT_GT(e.tau_r, 1.0 / 60.0);  // after the tap
+  EXPECT_NEAR(e.tau_r / l.tau_r, 1.0, 0.12);
+}
+
 // KNOWN BUG (issue #3, open): the Eulerian base is not energy-consistent. In the base's frame the
 // column's energy cannot grow, so its centre of mass leaves at most at 2 v_peak (the Lagrangian
 // passes the same check, test_lagrangian.cpp); measured here 2.71 v_peak and E_max = 7.8 E0 for

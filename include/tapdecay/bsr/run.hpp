@@ -23,6 +23,11 @@ enum class Discretisation { lagrangian, eulerian };
 Discretisation parse_discretisation(std::string_view name);
 std::string to_string(Discretisation d);
 
+// What E(t) must come back to for the column to be at rest: the relaxed state (the DEM column's
+// rule) or the state it settles in after the tap (E(t) within the threshold of the settled energy);
+// automatic: relaxed on the Lagrangian grid, settled on the Eulerian one.
+enum class RestReference { automatic, relaxed, settled };
+
 struct BsrSettings {
   std::string kernel = "density_aware";
   Discretisation discretisation = Discretisation::lagrangian;
@@ -45,6 +50,9 @@ struct BsrSettings {
   // Eulerian: the largest fraction of the mass that may leave through the grid's top during the
   // tap (grid-scale spray from the base, docs/bsr.md) before the run stops; it is reported.
   double max_mass_lost = 1e-6;
+  RestReference rest_reference = RestReference::automatic;
+  double settle_window = 0.05;           // s, as dem::Protocol
+  double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
 
 struct BsrSample {
@@ -64,6 +72,8 @@ struct BsrResult {
   double dissipated_work = std::numeric_limits<double>::quiet_NaN();
   double energy_budget_residual = std::numeric_limits<double>::quiet_NaN();
   double mass_lost = 0;  // Eulerian: largest fraction of the mass that left the grid
+  // With the settled rule: E of the settled state relative to the relaxed one, J.
+  double final_rest_energy = 0;
   CvodeStats relax_stats, tap_stats;
   std::vector<BsrSample> series;
   // With BsrSettings::profiles: at each sample time, the node positions (m, Lagrangian) or the

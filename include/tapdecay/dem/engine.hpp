@@ -324,7 +324,10 @@ class TapRun {
         // potential energy differs by more than the threshold): tau_r is the first time E(t) came
         // within the threshold of the energy of the state it finally settles in. Record lows of E
         // after the bed was lifted give that time once the final energy is known.
-        if (armed && et < low_energy) {
+        // Lows count only after the tap: during the first contact steps E rises through the
+        // threshold, and such a low is within the threshold of a settled state that lies above
+        // the old rest state (tau_r would be one step).
+        if (armed && t >= t_end && et < low_energy) {
           lows.emplace_back(t, et);
           low_energy = et;
         }
