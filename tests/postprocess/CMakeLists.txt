@@ -22,3 +22,9 @@ add_test(NAME postprocess.report
   COMMAND /usr/bin/python3 -m unittest -v test_report
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(postprocess.report PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
+
+# Fig. 6: the collapse-quality metric and the per-L Eq. 5 fits (issue #4 item 6).
+add_test(NAME postprocess.fig6
+  COMMAND /usr/bin/python3 -m unittest -v test_fig6
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(postprocess.fig6 PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
