@@ -114,6 +114,8 @@ def main(argv=None):
     ap.add_argument("-o", "--output", default="fig6.png")
     ap.add_argument("--csv", default=None, help="prefix of the CSV files (default: beside -o)")
     ap.add_argument("--reference-min-l", type=float, default=10.0)
+    ap.add_argument("--min-nl", type=float, default=0.0,
+                    help="points with N_L below this are plotted (x) but not fitted")
     ap.add_argument("--note", default="", help="text added to the figure's title (the scale)")
     a = ap.parse_args(argv)
     pts, dropped = [], []
@@ -129,6 +131,12 @@ def main(argv=None):
         q["sigma"] = q["sem"] if np.isfinite(q["sem"]) and q["sem"] > 0 else pooled * q["tau"]
         q["sigma"] = max(q["sigma"], 1e-3 * q["tau"])
     sizes = sorted(set(q["L"] for q in pts))
+    allpts = pts
+    pts = [q for q in allpts if q["N_L"] >= a.min_nl]
+    if len(pts) < len(allpts):
+        print(f"not fitted (N_L < {a.min_nl:g}): "
+              + ", ".join(f"L/d = {q['L']:g} N_L = {q['N_L']:g}" for q in allpts
+                          if q["N_L"] < a.min_nl))
 
     fits = {}
     for L in sizes:
@@ -170,10 +178,14 @@ def main(argv=None):
             q["y"] = (q["tau"] - C) / A
             q["y_err"] = q["sigma"] / A
             q["residual"] = float(rr)
+    for q in allpts:
+        if q["N_L"] < a.min_nl:
+            q["y"], q["y_err"] = (q["tau"] - C) / A, q["sigma"] / A
+            q["residual"] = float(collapse_residuals(q["N_L"], q["tau"], A, B, C))
 
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    nl_all = np.array([q["N_L"] for q in pts])
+    nl_all = np.array([q["N_L"] for q in allpts])
     x = np.geomspace(nl_all.min() * 0.8, nl_all.max() * 1.25, 200)
     for k, L in enumerate(sizes):
         c = colours[k % len(colours)]
@@ -182,16 +194,23 @@ def main(argv=None):
         ax.errorbar([q["N_L"] for q in s], [q["y"] for q in s], yerr=[q["y_err"] for q in s],
                     fmt="os^Dv"[k % 5], color=c, mfc="none", capsize=2,
                     label=f"L/d = {L:g} ({tag})")
+        out = [q for q in allpts if q["L"] == L and q["N_L"] < a.min_nl]
+        if out:
+            ax.errorbar([q["N_L"] for q in out], [q["y"] for q in out],
+                        yerr=[q["y_err"] for q in out], fmt="x", color=c, capsize=2)
         if L in fits:
             fL = fits[L]
             ax.plot(x, (eq5(x, fL["alpha"], fL["beta"], fL["gamma"]) - C) / A, "--", color=c,
                     lw=0.9)
     ax.plot(x, x ** -B, "k-", lw=1.2, label=f"$N_L^{{-\\beta^*}}$, $\\beta^*$ = {B:.2f}")
     ax.set_xscale("log")
-    ax.set_yscale("log")
+    ax.set_yscale("symlog", linthresh=1e-2)
+    ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("$N_L = N d^2/(L_1 L_2)$")
     ax.set_ylabel(r"$(\tau_r - \gamma^*)/\alpha^*$")
-    ax.set_title(f"box3d collapse; joint fit L/d >= {a.reference_min_l:g}, spread {spread:.3f}"
+    ax.set_title(f"box3d collapse; joint fit L/d >= {a.reference_min_l:g}"
+                 + (f", N_L >= {a.min_nl:g} (x: not fitted)" if a.min_nl > 0 else "")
+                 + f"; spread {spread:.3f}"
                  + (f"\n{a.note}" if a.note else ""), fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -203,10 +222,10 @@ def main(argv=None):
     with open(prefix + "_points.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["L_over_d", "N", "N_L", "n_members", "tau_r_mean_s", "tau_r_sigma_s", "y",
-                    "y_err", "residual", "file"])
-        for q in pts:
+                    "y_err", "residual", "fitted", "file"])
+        for q in allpts:
             w.writerow([q["L"], q["N"], q["N_L"], q["n"], f"{q['tau']:.6g}", f"{q['sigma']:.4g}",
-                        f"{q['y']:.6g}", f"{q['y_err']:.4g}", f"{q['residual']:.4g}", q["file"]])
+                        f"{q['y']:.6g}", f"{q['y_err']:.4g}", f"{q['residual']:.4g}", q["N_L"] >= a.min_nl, q["file"]])
     with open(prefix + "_fits.csv", "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["fit", "alpha_s", "alpha_err", "beta", "beta_err", "gamma_s", "gamma_err",
