@@ -177,6 +177,14 @@ def beta_estimate(results_list, labels, n_boot):
 # L1 x d, so its scene.width_y_over_d, present in every resolved case, is not used).
 MIN_POINTS_D = 3  # a D from fewer points is not reported
 LATERAL_KEYS = {"box3d": ("width_x_over_d", "width_y_over_d"), "slot2d": ("width_x_over_d",)}
+# The swept keys Eq. 21 describes (N_L, eps, and the tap through v_peak); a sweep of any other key
+# (e.g. walls.restitution, Fig. 9) is not an eps^D data set and is not evaluated.
+EQ21_KEYS = ("scene.n_particles", "contact.restitution", "tap.amplitude_over_d", "tap.frequency")
+
+
+def unmodelled_keys(swept):
+    """The swept keys that Eq. 21 does not contain (see EQ21_KEYS)."""
+    return [k for k in swept if k not in EQ21_KEYS]
 
 
 def lateral_columns(case_text, points, kind="box3d"):
@@ -263,6 +271,11 @@ def eps_d_section(paths):
             continue
         for p, res, case in found[kind]:
             pts = res["points"]
+            other = unmodelled_keys(tdio.swept_keys(res))
+            if other:
+                lines.append(f"- {kind} `{p}`: sweeps {', '.join(other)}, which Eq. 21 does not "
+                             "contain. Not evaluated.")
+                continue
             nc, why = lateral_columns(case, pts, kind)
             if nc is None:
                 lines.append(f"- {kind} `{p}`: found, but N_c is not derivable: {why}. "

@@ -37,6 +37,11 @@ class Verdict(unittest.TestCase):
 
 
 class Dimension(unittest.TestCase):
+    def test_sweeps_of_keys_outside_eq21_are_not_eps_d_data(self):
+        self.assertEqual(report.unmodelled_keys(["contact.restitution"]), [])
+        self.assertEqual(report.unmodelled_keys(["scene.n_particles", "walls.restitution"]),
+                         ["walls.restitution"])
+
     def test_fit_dimension_recovers_a_known_d_with_perfect_collapse(self):
         rng = np.random.default_rng(3)
         eps = np.repeat([0.9, 0.95, 0.98], 6)
