@@ -2,16 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numbers>
 #include <sstream>
-#include <utility>
 #include <variant>
 
 #include "tapdecay/bsr/eulerian.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/lagrangian.hpp"
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/core/rest.hpp"
 
 namespace tapdecay::bsr {
 namespace {
@@ -375,8 +374,7 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
   const bool settled_rule =
       s.rest_reference == RestReference::settled || (s.rest_reference == RestReference::automatic &&
                                                      s.discretisation == Discretisation::eulerian);
-  std::vector<std::pair<double, double>> lows;  // record lows of E(t) after it was armed
-  double low_energy = std::numeric_limits<double>::infinity(), quiet_since = -1.0;
+  core::SettledRest settled(threshold, s.settle_kinetic_fraction, s.settle_window);
   double t = 0.0, next_sample = 0.0;
   bool armed = false, on_base = true, launched = false, first = true;
   // Two segments: the tap (the base moves) and after it (the base rests); CVODE restarts at the
@@ -456,28 +454,13 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
       if (e > threshold) armed = true;
       if (settled_rule) {
         // The state the column settles in after the tap is not the relaxed one (the Eulerian
-        // grid's numerical diffusion smears the free surface): tau_r is the first time E(t) came
-        // within the threshold of the energy of the settled state, known once the kinetic energy
-        // has stayed below settle_kinetic_fraction x threshold for settle_window (the rule of the
-        // DEM's random packings, dem/engine.hpp).
-        if (armed && t >= t_end && e < low_energy) {  // after the tap (dem/engine.hpp)
-          lows.emplace_back(t, e);
-          low_energy = e;
-        }
-        if (armed && en.kinetic <= s.settle_kinetic_fraction * threshold) {
-          if (!(quiet_since >= 0.0)) quiet_since = t;
-          if (t - quiet_since >= s.settle_window) {
-            r.final_rest_energy = e;
-            for (const auto& [tl, el] : lows)
-              if (el <= e + threshold) {
-                r.tau_r = tl;
-                break;
-              }
-            r.at_rest = true;
-            break;
-          }
-        } else {
-          quiet_since = -1.0;
+        // grid's numerical diffusion smears the free surface): the rule of the DEM's random
+        // packings, core/rest.hpp.
+        if (settled.update(t, e, en.kinetic, armed, t >= t_end)) {
+          r.final_rest_energy = settled.final_energy();
+          r.tau_r = settled.tau_r();
+          r.at_rest = true;
+          break;
         }
       } else if (armed && e <= threshold) {
         r.at_rest = true;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/core/rest.hpp"
 #include "tapdecay/dem/column1d.hpp"
 #include "tapdecay/dem/tap.hpp"
 
@@ -257,8 +258,7 @@ class TapRun {
     bool rest_moves = false;
     if constexpr (requires(const Scene& x) { x.rest_state_moves(); })
       rest_moves = s_.rest_state_moves();
-    std::vector<std::pair<double, double>> lows;  // (t, E) at each new low of E after the lift
-    double low_energy = std::numeric_limits<double>::infinity(), quiet_since = -1.0;
+    core::SettledRest settled(threshold, p_.settle_kinetic_fraction, p_.settle_window);
     std::int64_t step_index = 0;
     auto last_report = clock::now();
     std::int64_t since_clock = 0;
@@ -321,31 +321,12 @@ class TapRun {
       }
       if (rest_moves) {
         // A random packing comes to rest in another packing than the one it started from (its
-        // potential energy differs by more than the threshold): tau_r is the first time E(t) came
-        // within the threshold of the energy of the state it finally settles in. Record lows of E
-        // after the bed was lifted give that time once the final energy is known.
-        // Lows count only after the tap: during the first contact steps E rises through the
-        // threshold, and such a low is within the threshold of a settled state that lies above
-        // the old rest state (tau_r would be one step).
-        if (armed && t >= t_end && et < low_energy) {
-          lows.emplace_back(t, et);
-          low_energy = et;
-        }
-        const double kinetic_abs = 0.5 * s_.mass() * sum_v2;
-        if (armed && kinetic_abs <= p_.settle_kinetic_fraction * threshold) {
-          if (!(quiet_since >= 0.0)) quiet_since = t;
-          if (t - quiet_since >= p_.settle_window) {
-            r_.final_rest_energy = et;
-            for (const auto& [tl, el] : lows)
-              if (el <= et + threshold) {
-                r_.tau_r = tl;
-                break;
-              }
-            r_.at_rest = true;
-            break;
-          }
-        } else {
-          quiet_since = -1.0;
+        // potential energy differs by more than the threshold): core/rest.hpp.
+        if (settled.update(t, et, 0.5 * s_.mass() * sum_v2, armed, t >= t_end)) {
+          r_.final_rest_energy = settled.final_energy();
+          r_.tau_r = settled.tau_r();
+          r_.at_rest = true;
+          break;
         }
       } else if (armed && et <= threshold) {
         r_.at_rest = true;
