@@ -325,6 +325,7 @@ bsr::BsrSettings bsr_settings(const core::Case& c) {
   s.max_time = c.real("protocol.max_time");
   s.sample_interval = c.real("output.sample_interval");
   s.profiles = c.boolean("output.trajectories");
+  s.energy_budget = c.boolean("bsr.energy_budget");
   return s;
 }
 

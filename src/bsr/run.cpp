@@ -367,7 +367,7 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
   auto base_at = [&](double t) { return base_in(segment, t); };
   model.change_frame(y, rest_base, base_at(0.0));
   model.configure(opt, y);
-  const bool budget = !std::isnan(model.power(base_at(0.0), y));
+  const bool budget = s.energy_budget && !std::isnan(model.power(base_at(0.0), y));
   std::vector<double> scratch(n);
   double work = 0.0, e_start = 0.0;  // J: the integral of Eq. 17's power, E at t = 0
   if (budget) r.energy_budget_residual = 0.0;

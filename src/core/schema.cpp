@@ -148,6 +148,9 @@ std::vector<KeySpec> make_schema() {
           "The base: the DEM's wall law as a kernel at z_b(t), or a mirror (the material's image "
           "below the base enters the kernel; eps_w = eps; the Eulerian grid then moves with the "
           "base). docs/bsr.md."),
+      boolean("bsr.energy_budget", true,
+              "Monitor the energy budget of Eq. 17 along the tap (Lagrangian grid; three power "
+              "evaluations per CVODE step)."),
       choice("bsr.rest_reference", "auto", {"auto", "relaxed", "settled"},
              "At rest when E(t) is back within the threshold of the relaxed state, or of the state "
              "the column settles in after the tap (kinetic energy below 0.1 x the threshold for "

@@ -51,6 +51,10 @@ struct BsrSettings {
   // tap (grid-scale spray from the base, docs/bsr.md) before the run stops; it is reported.
   double max_mass_lost = 1e-6;
   RestReference rest_reference = RestReference::automatic;
+  // Monitor Eq. 17 (Lagrangian): three power evaluations per CVODE step. Measured on the shared
+  // 2-core machine (density_aware, N = 20, 2 nodes, bdf_band 1e-4; 6 runs each): 0.53-0.86 s with
+  // it, 0.49-0.74 s without.
+  bool energy_budget = true;
   double settle_window = 0.05;           // s, as dem::Protocol
   double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
