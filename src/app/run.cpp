@@ -179,6 +179,7 @@ RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const de
   rec.collisions_pw = r.collisions_pw;
   rec.steps_taken = r.steps_taken;
   rec.steps_plain = r.steps_plain;
+  rec.end_time = static_cast<double>(r.steps_plain) * p.dt;
   rec.contact_steps = r.contact_steps;
   rec.relax_steps = r.relax_steps;
   add_theory(rec);
@@ -222,6 +223,7 @@ void write_record(io::Location& s, const RunRecord& r) {
            {"launch_velocity", r.launch_velocity},
            {"launch_time", r.launch_time},
            {"wall_time_s", r.wall_time_s},
+           {"end_time", r.end_time},
            {"theory_tau_r", r.theory_tau_r},
            {"theory_tau_r_printed", r.theory_tau_r_printed},
            {"theory_tau_r_launch", r.theory_tau_r_launch}})
@@ -363,6 +365,7 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
   rec.launch_time = std::nan("");
   rec.steps_taken = rec.cvode_steps = r.tap_stats.steps;
   rec.steps_plain = 0;
+  rec.end_time = r.final_time;
   rec.relaxed_height = r.relaxed_height;
   rec.energy_budget_residual = r.energy_budget_residual;
   rec.mass_lost = r.mass_lost;
@@ -400,7 +403,8 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
         std::vector<double> centres(cols);
         for (std::size_t k = 0; k < cols; ++k)
           centres[k] = (static_cast<double>(k) + 0.5) * r.cell_width;
-        p.write("cell_centre", centres);
+        p.write("cell_centre", centres);  // above the base: the grid moves with it
+        p.write("base_position", r.profile_base);
         p.write_matrix("rho", r.profiles.size(), cols, flat);
       } else {
         p.write("node_mass",
@@ -529,6 +533,9 @@ RunRecord read_run_record(const std::filesystem::path& file) {
   r.launch_velocity = d("launch_velocity");
   r.launch_time = d("launch_time");
   r.wall_time_s = d("wall_time_s");
+  // Files written before end_time was recorded: the DEM's plain steps times dt.
+  r.end_time = s.has_attr("end_time") ? d("end_time")
+                                      : static_cast<double>(s.attr_integer("steps_plain")) * r.dt;
   r.theory_tau_r = d("theory_tau_r");
   r.theory_tau_r_printed = d("theory_tau_r_printed");
   r.theory_tau_r_launch = d("theory_tau_r_launch");
@@ -581,8 +588,7 @@ std::string format_summary(const RunRecord& r) {
   if (r.status == "at_rest")
     s += fmt::format("rest time tau_r      = {:.6g} s\n", r.tau_r);
   else
-    s += fmt::format("not at rest by t = {:.6g} s (protocol.max_time)\n",
-                     static_cast<double>(r.steps_plain) * r.dt);
+    s += fmt::format("not at rest by t = {:.6g} s (protocol.max_time)\n", r.end_time);
   s += fmt::format("theory (Eq. 5, v_peak, beta = 1) = {:.6g} s   as printed = {:.6g} s\n",
                    r.theory_tau_r, r.theory_tau_r_printed);
   s += fmt::format("theory with the measured launch speed = {:.6g} s\n", r.theory_tau_r_launch);

@@ -94,20 +94,19 @@ void EulerianColumn<K>::velocities(std::span<const double> y) const {
 }
 
 template <class K>
-typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(BaseMotion base,
-                                                                        std::span<const double> y,
+typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(std::span<const double> y,
                                                                         std::size_t k,
                                                                         double u) const {
   // The material of cell k occupies [top - l, top] (heights above the base), packed against the
   // cell's upper face at the density of the cell above where that is denser: l = dz rho_k/rho_ref.
-  const double top = (static_cast<double>(k) + 1.0) * dz_ - base.position;
+  // u is the cell's velocity relative to the base (the grid's frame).
+  const double top = (static_cast<double>(k) + 1.0) * dz_;
   const double hc = wall_.support();
   if (top - dz_ >= hc) return {};  // the whole cell is above the base's support
   const double rho = y[2 * k];
   const double rho_ref = std::max(rho, k + 1 < n_ ? y[2 * (k + 1)] : rho);
-  const double w = u - base.velocity;
   if (!(rho > 0.0) || !(rho_ref > 0.0)) {  // no material: the value at the top of the cell
-    return {wall_.theta(top, w), wall_.potential(top)};
+    return {wall_.theta(top, u), wall_.potential(top)};
   }
   const double l = dz_ * rho / rho_ref;
   const double bottom = top - l, upper = std::min(top, hc);
@@ -117,7 +116,7 @@ typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(BaseMoti
   const double half = 0.5 * (upper - bottom), mid = 0.5 * (upper + bottom);
   const double x = half / std::sqrt(3.0);
   const double scale = half / l;
-  return {scale * (wall_.theta(mid - x, w) + wall_.theta(mid + x, w)),
+  return {scale * (wall_.theta(mid - x, u) + wall_.theta(mid + x, u)),
           scale * (wall_.potential(mid - x) + wall_.potential(mid + x))};
 }
 
@@ -256,8 +255,9 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
   const double inv_dz = 1.0 / dz_;
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k];
+    // The grid's frame moves with the base: its pseudo-force -a_b joins gravity.
     const double external =
-        mirror ? -g_ - base.acceleration : -g_ + wall_average(base, y, k, u_[k]).theta;
+        -g_ - base.acceleration + (mirror ? 0.0 : wall_average(y, k, u_[k]).theta);
     ydot[2 * k] = (mass_flux_[k] - mass_flux_[k + 1]) * inv_dz;
     // Below the floor phi_k < 1 switches gravity and the base off (the interactions in F already
     // carry phi_k phi_l), so that q/rho stays bounded as rho -> 0 (see the header).
@@ -273,14 +273,11 @@ NodeEnergies EulerianColumn<K>::energies(BaseMotion base, std::span<const double
   const bool mirror = grid_.base == BaseTreatment::mirror;
   for (std::size_t k = 0; k < n_; ++k) {
     const double m = y[2 * k] * dz_, z = center(k);
-    e.kinetic += 0.5 * y[2 * k + 1] * velocity(y, k) * dz_;
-    if (mirror) {  // lab frame: u = u' + v_b, z = z' + z_b
-      e.kinetic += y[2 * k + 1] * dz_ * base.velocity + 0.5 * m * base.velocity * base.velocity;
-      e.gravitational += m * g_ * (z + base.position);
-    } else {
-      e.gravitational += m * g_ * z;
-      e.wall += m * wall_average(base, y, k, 0.0).potential;
-    }
+    // The lab frame: u = u' + v_b, z = z' + z_b.
+    e.kinetic += 0.5 * y[2 * k + 1] * velocity(y, k) * dz_ + y[2 * k + 1] * dz_ * base.velocity +
+                 0.5 * m * base.velocity * base.velocity;
+    e.gravitational += m * g_ * (z + base.position);
+    if (!mirror) e.wall += m * wall_average(y, k, 0.0).potential;
   }
   if constexpr (K::kind == KernelKind::density) {
     smooth(y);
@@ -302,26 +299,6 @@ NodeEnergies EulerianColumn<K>::energies(BaseMotion base, std::span<const double
     }
   }
   return e;
-}
-
-template <class K>
-double EulerianColumn<K>::kernel_power(std::span<const double> y) const {
-  std::vector<double> ydot(2 * n_);
-  if (rhs({-1e300, 0.0}, y, ydot) != 0) return std::nan("");
-  double p = 0.0;
-  for (std::size_t k = 0; k < n_; ++k) p += y[2 * k] * u_[k] * force_[k] * dz_;
-  return p;
-}
-
-template <class K>
-double EulerianColumn<K>::wall_power(BaseMotion base, std::span<const double> y) const {
-  double p = 0.0;
-  if (grid_.base == BaseTreatment::mirror) return std::nan("");
-  for (std::size_t k = 0; k < n_; ++k) {
-    const double u = velocity(y, k);
-    p += y[2 * k] * dz_ * u * wall_average(base, y, k, u).theta;
-  }
-  return p;
 }
 
 template <class K>

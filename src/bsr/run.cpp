@@ -201,23 +201,22 @@ class EulerianModel {
   NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
     return col_.energies(b, y);
   }
-  // With the mirror base the grid moves with the base: lab-frame centre of mass.
+  // The grid moves with the base (eulerian.hpp): lab-frame centre of mass.
   double z_cm(BaseMotion b, std::span<const double> y) const {
-    return col_.center_of_mass(y) + (mirror_ ? b.position : 0.0);
+    return col_.center_of_mass(y) + b.position;
   }
   double v_cm(BaseMotion b, std::span<const double> y) const {
-    return col_.momentum(y) / col_.total_mass(y) + (mirror_ ? b.velocity : 0.0);
+    return col_.momentum(y) / col_.total_mass(y) + b.velocity;
   }
   // Where the base's velocity jumps (t = 0, the end of the tap) the base-frame momenta shift:
   // u' = u - v_b with u continuous.
   void change_frame(std::vector<double>& y, BaseMotion from, BaseMotion to) const {
-    if (!mirror_) return;
     for (std::size_t k = 0; k < col_.cells(); ++k)
       y[2 * k + 1] += y[2 * k] * (from.velocity - to.velocity);
   }
-  bool on_base(BaseMotion b, std::span<const double> y) const {
+  bool on_base(BaseMotion, std::span<const double> y) const {
     if (mirror_) return bottom(y) < 0.5 * reach_;
-    return bottom(y) - b.position < wall_.support();
+    return bottom(y) < wall_.support();
   }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   // Mass leaves only through the grid's top; the fraction that has.
@@ -447,6 +446,7 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
                             en.interaction - rest.interaction, en.wall - rest.wall, zc, vc});
         if (s.profiles) {
           r.profile_time.push_back(t);
+          r.profile_base.push_back(b.position);
           r.profiles.push_back(model.profile(y));
         }
         while (next_sample <= t) next_sample += s.sample_interval;

@@ -41,6 +41,18 @@ TEST(BsrEngine, RunsThroughTheCaseAndWritesARunFile) {
   std::filesystem::remove_all(dir);
 }
 
+// Regression: the summary of a continuum run that is not at rest printed "t = nan s" (the DEM's
+// steps times dt, which the continuum does not have).
+TEST(BsrEngine, NotAtRestSummaryNamesTheEndTime) {
+  const core::Case c = core::Case::from_string(
+      "", "bsr", {"scene.engine=bsr", "scene.n_particles=1", "protocol.max_time=0.05"});
+  const RunRecord r = run_case(c, {});
+  ASSERT_EQ(r.status, "not_at_rest");
+  EXPECT_NEAR(r.end_time, 0.05, 1e-9);
+  EXPECT_NE(format_summary(r).find("not at rest by t = 0.05 s"), std::string::npos)
+      << format_summary(r);
+}
+
 TEST(BsrEngine, InvalidKernelIsRefusedByTheCaseLoader) {
   EXPECT_THROW(core::Case::from_string("", "x", {"scene.engine=bsr", "bsr.kernel=lj"}), InputError);
 }

@@ -617,13 +617,11 @@ TEST(BsrEulerian, RestTimeApproachesTheLagrangianOneWithTheMirrorBase) {
   EXPECT_NEAR(e.tau_r / l.tau_r, 1.0, 0.12);
 }
 
-// KNOWN BUG (issue #3, open): the Eulerian base is not energy-consistent. In the base's frame the
-// column's energy cannot grow, so its centre of mass leaves at most at 2 v_peak (the Lagrangian
-// passes the same check, test_lagrangian.cpp); measured here 2.71 v_peak and E_max = 7.8 E0 for
-// N = 3, eps = 0.9, A = d, 4 cells per d. The base force is the mean of the wall kernel over the
-// material packed against the cell's upper face at the density of the cell above, which is not
-// the gradient of the base energy used in E(t). Enable when fixed.
-TEST(BsrEulerian, DISABLED_LaunchNeverExceedsTwiceThePeakBaseSpeed) {
+// In the base's frame the column's energy cannot grow, so its centre of mass leaves at most at
+// 2 v_peak (the Lagrangian passes the same check, test_lagrangian.cpp). Regression: with the grid
+// fixed in the lab (the base sweeping through the cells) it was 2.71 v_peak and E_max = 7.8 E0 for
+// N = 3, eps = 0.9, A = d, 4 cells per d; with the grid moving with the base 1.02 v_peak, 1.22 E0.
+TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
   const Material m = steel(0.9);
   BsrSettings s;
   s.kernel = "density_aware";
@@ -632,7 +630,10 @@ TEST(BsrEulerian, DISABLED_LaunchNeverExceedsTwiceThePeakBaseSpeed) {
   s.nodes_per_particle = 4;
   s.max_time = 0.05;
   const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  std::printf("[ measured ] eulerian wall-kernel base: launch %.3f v_peak, E_max %.3f E0\n",
+              r.launch_velocity / r.v_peak, r.e_max / r.e0);
   EXPECT_LE(r.launch_velocity, 2.0 * r.v_peak);
+  EXPECT_LT(r.e_max, 2.0 * r.e0);
 }
 
 }  // namespace

@@ -26,6 +26,8 @@ struct RunRecord {
   std::int64_t collisions_pp = 0, collisions_pw = 0, steps_taken = 0, steps_plain = 0,
                contact_steps = 0, relax_steps = 0;
   double wall_time_s = 0;
+  double end_time =
+      0;  // s: where the run stopped (tau_r's search ended), protocol.max_time or less
   double theory_tau_r = 0, theory_tau_r_printed = 0, theory_tau_r_launch = 0;
   // The continuum engine only: relaxed column height and CVODE's counters for the tap.
   double relaxed_height = 0;

@@ -1,19 +1,21 @@
 // Eulerian finite-volume discretisation of the 1D BSR equations (Eq. 16), docs/bsr.md.
 //
-// Grid: n cells of width dz = H/n on [0, H], centres z_k = (k + 1/2) dz. Unknowns per cell: rho_k
-// (mass per unit length, kg/m) and q_k = rho_k u_k (kg/s), interleaved
-// y = (rho_0, q_0, rho_1, q_1, ...). Conservation form (the method of lines):
+// Grid: n cells of width dz = H/n on [0, H], centres z_k = (k + 1/2) dz. The grid moves with the
+// base: z is the height above the base, u the velocity relative to it, and the frame's
+// pseudo-force -a_b(t) joins gravity (energies() takes the base's state and returns lab-frame
+// energies). Unknowns per cell: rho_k (mass per unit length, kg/m) and q_k = rho_k u_k (kg/s),
+// interleaved y = (rho_0, q_0, rho_1, q_1, ...). Conservation form (the method of lines):
 //
 //   d rho_k/dt = -(M_{k+1/2} - M_{k-1/2}) / dz
-//   d q_k/dt   = -(Q_{k+1/2} - Q_{k-1/2}) / dz + rho_k (F_k + phi_k (-g + A_k))
+//   d q_k/dt   = -(Q_{k+1/2} - Q_{k-1/2}) / dz + rho_k (F_k + phi_k (-g - a_b + A_k))
 //   F_k        = sum_l phi_k phi_l rho_l dz Theta(z_k - z_l, u_k - u_l, rho_bar_k, rho_bar_l)
 //   rho_bar_k  = sum_l rho_l dz W(z_k - z_l)     (density kernels only, l = k included)
 //
 // F is the midpoint quadrature of Eq. 16's integral over the cells l with |z_k - z_l| < r; it is
 // antisymmetric pair by pair (Newton's third law), so the interaction conserves momentum exactly.
-// phi_k = 1 except below the vacuum floor (below). A_k is the base, the moving wall kernel at
-// z_b(t): the mean of WallKernel::theta(h, u_k - v_b) over the heights h = z - z_b that the
-// material of cell k occupies within the kernel's support (below, "The base").
+// phi_k = 1 except below the vacuum floor (below). A_k is the base, the wall kernel at z = 0: the
+// mean of WallKernel::theta(h, u_k) over the heights h that the material of cell k occupies
+// within the kernel's support (below, "The base").
 //
 // Fluxes: the kinetic flux-vector splitting of the pressureless gas (the zero-temperature kinetic
 // scheme; Bouchut, Jin & Li 2003): at the face between a left state (rho^L, u^L) and a right one,
@@ -60,11 +62,15 @@
 // shot out of the base's support at up to 500 m/s. Instead the material of cell k is taken to be
 // packed against the cell's upper face at the density of the cell above where that is denser (the
 // interface reconstruction of the lowest, partly filled cell of a column): it occupies heights
-// [h_top - l, h_top], h_top = z_{k+1/2} - z_b, l = dz rho_k/max(rho_k, rho_{k+1}), and A_k is the
+// [h_top - l, h_top], h_top = z_{k+1/2}, l = dz rho_k/max(rho_k, rho_{k+1}), and A_k is the
 // mean of theta over that interval (two-point Gauss-Legendre on the part below h_c, exact for the
 // linear spring-dashpot; the base energy uses the same mean of phi_w). A partly filled cell then
 // adjusts its mass until its packed material penetrates the support by delta. The remaining
 // grid-scale circulation at the base is measured in the tests (kinetic energy ~1e-4 M g d).
+// Why the base's frame: on a grid fixed in the lab the base sweeps through the cells during a
+// tap, and the packed-material mean then does work on the column that its energy does not
+// account for (measured there, N = 3, A = d, d/4 cells: launch 2.71 v_peak and E_max = 7.8 E0,
+// above the 2 v_peak that bounds any launch); in the base's frame the wall is at rest in the grid.
 //
 // Positivity is never enforced by clipping the state. The intended use is CVODE's constraints
 // (constraints(): rho >= 0 on every accepted step, cvode.hpp) with stop_at_output, so that every
@@ -119,12 +125,10 @@ struct EulerianGrid {
   // rhs() refuses (recoverable) a state with some rho_k < -rho_vac; for runs without CVODE
   // constraints, with atol_rho << rho_vac (see the header).
   bool refuse_negative_density = false;
-  // wall_kernel: the grid is fixed in the lab and the base is the wall kernel at z_b(t) (the
-  // "The base" paragraph above). mirror: the grid moves with the base, z is the height above the
-  // base (cell k at (k + 1/2) dz above it), q = rho (u - v_b); the frame's pseudo-force -a_b joins
-  // gravity; the base is a mirror: the images of the cells below z = 0 enter rho_bar and the pair
-  // sum, and the face z = 0 reflects (zero mass flux, the mirror state's momentum flux).
-  // energies() then takes the base's state to return lab-frame energies.
+  // wall_kernel: the base is the wall kernel at z = 0 (the "The base" paragraph above). mirror:
+  // the images of the cells below z = 0 enter rho_bar and the pair sum, and the face z = 0
+  // reflects (zero mass flux, the mirror state's momentum flux). Either way the grid moves with
+  // the base.
   BaseTreatment base = BaseTreatment::wall_kernel;
 };
 
@@ -151,9 +155,6 @@ class EulerianColumn {
   // 1/2 sum_kl rho_k rho_l dz^2 phi(z_k - z_l), k = l included: the quadrature of the continuum
   // double integral; density kernels: sum rho_k dz e(rho_bar_k)) and base (sum rho_k dz phi_w), J.
   NodeEnergies energies(BaseMotion base, std::span<const double> y) const;
-  // sum_k rho_k u_k F_k dz: the power of the kernel forces, and of the base, W.
-  double kernel_power(std::span<const double> y) const;
-  double wall_power(BaseMotion base, std::span<const double> y) const;
 
   double total_mass(std::span<const double> y) const;      // sum rho_k dz, kg
   double momentum(std::span<const double> y) const;        // sum q_k dz, kg m/s
@@ -178,8 +179,7 @@ class EulerianColumn {
   struct WallAverage {
     double theta = 0.0, potential = 0.0;  // the base's force and energy per unit mass of cell k
   };
-  WallAverage wall_average(BaseMotion base, std::span<const double> y, std::size_t k,
-                           double u) const;
+  WallAverage wall_average(std::span<const double> y, std::size_t k, double u) const;
   void velocities(std::span<const double> y) const;
   void smooth(std::span<const double> y) const;
 

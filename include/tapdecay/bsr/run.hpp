@@ -81,8 +81,9 @@ struct BsrResult {
   CvodeStats relax_stats, tap_stats;
   std::vector<BsrSample> series;
   // With BsrSettings::profiles: at each sample time, the node positions (m, Lagrangian) or the
-  // cell densities (kg/m, Eulerian, cell k centred at (k + 1/2) dz).
-  std::vector<double> profile_time;
+  // cell densities (kg/m, Eulerian, cell k centred at (k + 1/2) dz above the base, which is at
+  // profile_base, m, in the lab).
+  std::vector<double> profile_time, profile_base;
   std::vector<std::vector<double>> profiles;
   double cell_width = 0.0;  // m, Eulerian
   // Relaxed and final state: node positions (Lagrangian) or cell densities (Eulerian); final
