@@ -304,8 +304,8 @@ def read_bsr_density(path, edges):
         else:
             centres = g["cell_centre"][()]
             r = g["rho"][()]
-            # The Eulerian grid moves with the base: lab heights are centre + z_b(t).
-            base = g["base_position"][()] if "base_position" in g else np.zeros(len(t))
+            # The Eulerian grid moves (docs/bsr.md): lab heights are centre + grid_position.
+            base = g["grid_position"][()] if "grid_position" in g else np.zeros(len(t))
             mid = 0.5 * (edges[1:] + edges[:-1])
             rho = np.array([np.interp(mid, centres + base[k], r[k], left=0, right=0)
                             for k in range(len(t))])
@@ -324,7 +324,7 @@ def bsr_top(path):
             gap = np.max(z[:, -1] - z[:, -2]) if z.shape[1] > 1 else 0.0
             return float(np.max(z[:, -1]) + 0.5 * gap)
         c = g["cell_centre"][()]
-        base = g["base_position"][()] if "base_position" in g else np.zeros(1)
+        base = g["grid_position"][()] if "grid_position" in g else np.zeros(1)
         has = np.any(g["rho"][()] > 0, axis=0)
         h = c[1] - c[0] if c.size > 1 else 0.0
         return (float(c[has].max() + 0.5 * h + base.max()) if has.any() else float("nan"))

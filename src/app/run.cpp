@@ -328,6 +328,7 @@ bsr::BsrSettings bsr_settings(const core::Case& c) {
   s.sample_interval = c.real("output.sample_interval");
   s.profiles = c.boolean("output.trajectories");
   s.energy_budget = c.boolean("bsr.energy_budget");
+  s.follow_flight = c.boolean("bsr.follow_flight");
   return s;
 }
 
@@ -403,8 +404,8 @@ RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
         std::vector<double> centres(cols);
         for (std::size_t k = 0; k < cols; ++k)
           centres[k] = (static_cast<double>(k) + 0.5) * r.cell_width;
-        p.write("cell_centre", centres);  // above the base: the grid moves with it
-        p.write("base_position", r.profile_base);
+        p.write("cell_centre", centres);  // in the grid, which moves (docs/bsr.md)
+        p.write("grid_position", r.profile_base);
         p.write_matrix("rho", r.profiles.size(), cols, flat);
       } else {
         p.write("node_mass",

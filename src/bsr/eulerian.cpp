@@ -94,13 +94,13 @@ void EulerianColumn<K>::velocities(std::span<const double> y) const {
 }
 
 template <class K>
-typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(std::span<const double> y,
+typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(double wall,
+                                                                        std::span<const double> y,
                                                                         std::size_t k,
                                                                         double u) const {
   // The material of cell k occupies [top - l, top] (heights above the base), packed against the
   // cell's upper face at the density of the cell above where that is denser: l = dz rho_k/rho_ref.
-  // u is the cell's velocity relative to the base (the grid's frame).
-  const double top = (static_cast<double>(k) + 1.0) * dz_;
+  const double top = (static_cast<double>(k) + 1.0) * dz_ - wall;
   const double hc = wall_.support();
   if (top - dz_ >= hc) return {};  // the whole cell is above the base's support
   const double rho = y[2 * k];
@@ -145,7 +145,7 @@ std::vector<double> EulerianColumn<K>::smoothed_density(std::span<const double> 
 }
 
 template <class K>
-int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
+int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
                            std::span<double> ydot) const {
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k], q = y[2 * k + 1];
@@ -255,9 +255,10 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
   const double inv_dz = 1.0 / dz_;
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k];
-    // The grid's frame moves with the base: its pseudo-force -a_b joins gravity.
+    // The grid's frame accelerates at A: its pseudo-force -A joins gravity.
     const double external =
-        -g_ - base.acceleration + (mirror ? 0.0 : wall_average(y, k, u_[k]).theta);
+        -g_ - frame.acceleration +
+        (mirror ? 0.0 : wall_average(frame.wall, y, k, u_[k] - frame.wall_velocity).theta);
     ydot[2 * k] = (mass_flux_[k] - mass_flux_[k + 1]) * inv_dz;
     // Below the floor phi_k < 1 switches gravity and the base off (the interactions in F already
     // carry phi_k phi_l), so that q/rho stays bounded as rho -> 0 (see the header).
@@ -268,16 +269,16 @@ int EulerianColumn<K>::rhs(BaseMotion base, std::span<const double> y,
 }
 
 template <class K>
-NodeEnergies EulerianColumn<K>::energies(BaseMotion base, std::span<const double> y) const {
+NodeEnergies EulerianColumn<K>::energies(const GridFrame& frame, std::span<const double> y) const {
   NodeEnergies e;
   const bool mirror = grid_.base == BaseTreatment::mirror;
   for (std::size_t k = 0; k < n_; ++k) {
     const double m = y[2 * k] * dz_, z = center(k);
-    // The lab frame: u = u' + v_b, z = z' + z_b.
-    e.kinetic += 0.5 * y[2 * k + 1] * velocity(y, k) * dz_ + y[2 * k + 1] * dz_ * base.velocity +
-                 0.5 * m * base.velocity * base.velocity;
-    e.gravitational += m * g_ * (z + base.position);
-    if (!mirror) e.wall += m * wall_average(y, k, 0.0).potential;
+    // The lab frame: u = u' + V, z = z' + X.
+    e.kinetic += 0.5 * y[2 * k + 1] * velocity(y, k) * dz_ + y[2 * k + 1] * dz_ * frame.velocity +
+                 0.5 * m * frame.velocity * frame.velocity;
+    e.gravitational += m * g_ * (z + frame.position);
+    if (!mirror) e.wall += m * wall_average(frame.wall, y, k, 0.0).potential;
   }
   if constexpr (K::kind == KernelKind::density) {
     smooth(y);

@@ -106,6 +106,13 @@ class LagrangianModel {
   double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
   // The lab frame throughout.
   void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
+  bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
+  void note_state(std::span<const double>) const {}
+  double grid_position(BaseMotion) const { return 0.0; }
+  template <class BaseAt>
+  double frame_step_limit(double, double t_limit, const BaseAt&) const {
+    return t_limit;
+  }
   bool on_base(BaseMotion b, std::span<const double> y) const {
     // The mirror acts on a node within half the kernel's reach (it meets its own image).
     if (base_ == BaseTreatment::mirror) return y[0] - b.position < 0.5 * reach_;
@@ -160,8 +167,10 @@ class EulerianModel {
         wall_(make_wall_kernel(mat, s.wall_overrides)),
         mass_(mat.mass * s.n_particles),
         rho_c_(onset_density(kernel, mat)),
-        length_(s.n_particles * mat.diameter) {
+        length_(s.n_particles * mat.diameter),
+        g_(s.gravity) {
     mirror_ = s.base == BaseTreatment::mirror;
+    follow_flight_ = s.follow_flight && !mirror_;
     reach_ = kernel.capabilities().radius;
     const double top =
         (mirror_ ? 0.0 : wall_.support()) + length_ * lattice_factor(kernel, col_.cell_width());
@@ -195,29 +204,71 @@ class EulerianModel {
     opt.upper_band = opt.lower_band = col_.band();
   }
   int rhs(BaseMotion b, std::span<const double> y, std::span<double> yd) const {
-    return col_.rhs(b, y, yd);
+    return col_.rhs(frame(b), y, yd);
   }
   std::string last_failure() const { return col_.last_failure(); }
   NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
-    return col_.energies(b, y);
+    return col_.energies(frame(b), y);
   }
-  // The grid moves with the base (eulerian.hpp): lab-frame centre of mass.
+  // The grid moves (eulerian.hpp, frame() below): lab-frame centre of mass.
   double z_cm(BaseMotion b, std::span<const double> y) const {
-    return col_.center_of_mass(y) + b.position;
+    return col_.center_of_mass(y) + frame(b).position;
   }
   double v_cm(BaseMotion b, std::span<const double> y) const {
-    return col_.momentum(y) / col_.total_mass(y) + b.velocity;
+    return col_.momentum(y) / col_.total_mass(y) + frame(b).velocity;
   }
-  // Where the base's velocity jumps (t = 0, the end of the tap) the base-frame momenta shift:
-  // u' = u - v_b with u continuous.
+  // Where the base's velocity jumps (t = 0, the end of the tap) the momenta relative to a grid
+  // that moves with the base shift: u' = u - v_b with u continuous. A grid in flight does not
+  // follow the base.
   void change_frame(std::vector<double>& y, BaseMotion from, BaseMotion to) const {
-    for (std::size_t k = 0; k < col_.cells(); ++k)
-      y[2 * k + 1] += y[2 * k] * (from.velocity - to.velocity);
+    if (flight_.active) return;
+    boost(y, from.velocity - to.velocity);
   }
-  bool on_base(BaseMotion, std::span<const double> y) const {
+  bool on_base(BaseMotion b, std::span<const double> y) const {
     if (mirror_) return bottom(y) < 0.5 * reach_;
-    return bottom(y) < wall_.support();
+    return bottom(y) - frame(b).wall < wall_.support();
   }
+  // The flight frame (docs/bsr.md, "The Eulerian grid in flight"): once the column's lowest
+  // material is more than two cells above the base's support and moving away from it, the grid
+  // follows the column's free fall (X(t) ballistic from the column's centre-of-mass velocity),
+  // so that the flying column is at rest in it and the upwind fluxes do not smear it; when it
+  // comes back within one cell of the support, the grid moves with the base again, the wall at
+  // the height in the grid where the flight left it (at rest in the grid during every contact, so
+  // the base's work stays consistent with its energy). Positions stay continuous; only the
+  // frame's velocity jumps (a Galilean boost of the momenta). Returns true when the frame
+  // changed (CVODE must restart).
+  bool update_frame(BaseMotion b, std::vector<double>& y) const {
+    if (!follow_flight_) return false;
+    const GridFrame f = frame(b);
+    const double gap = bottom(y) - f.wall - wall_.support(), dz = col_.cell_width();
+    if (!flight_.active) {
+      const double v = col_.momentum(y) / col_.total_mass(y);  // relative to the base
+      if (!(gap > 2.0 * dz && v > 0.0)) return false;
+      flight_ = {true, b.time, f.position, f.velocity + v};
+      boost(y, f.velocity - flight_.velocity);
+      return true;
+    }
+    if (gap > dz) return false;
+    wall_offset_ = f.wall;
+    flight_.active = false;
+    boost(y, f.velocity - b.velocity);
+    return true;
+  }
+  // In flight, the column is at rest in the grid and CVODE's steps grow long: a step must end
+  // before the base, moving in the grid, comes within a cell of the support (scanned in steps of
+  // 1e-4 s; update_frame() then switches back).
+  template <class BaseAt>
+  double frame_step_limit(double t, double t_limit, const BaseAt& base_at) const {
+    if (!flight_.active) return t_limit;
+    const double level = flight_bottom_ - wall_.support() - col_.cell_width();
+    for (double tt = t; tt < t_limit; tt += 1e-4)
+      if (frame(base_at(tt)).wall >= level) return std::max(tt, t + 1e-9);
+    return t_limit;
+  }
+  // The lab height of the grid's z = 0, m.
+  double grid_position(BaseMotion b) const { return frame(b).position; }
+  // Records where the column's lowest material is (in the grid) for frame_step_limit().
+  void note_state(std::span<const double> y) const { flight_bottom_ = bottom(y); }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   // Mass leaves only through the grid's top; the fraction that has.
   double mass_lost(std::span<const double> y) const { return 1.0 - col_.total_mass(y) / mass_; }
@@ -270,10 +321,30 @@ class EulerianModel {
     }
     return 0.0;
   }
+  // The grid's motion at b.time: with the base (the wall at wall_offset_ in the grid) or in flight.
+  GridFrame frame(BaseMotion b) const {
+    if (!flight_.active)
+      return {b.position - wall_offset_, b.velocity, b.acceleration, wall_offset_, 0.0};
+    const double tau = b.time - flight_.start;
+    const double x = flight_.position + flight_.velocity * tau - 0.5 * g_ * tau * tau;
+    const double v = flight_.velocity - g_ * tau;
+    return {x, v, -g_, b.position - x, b.velocity - v};
+  }
+  // The momenta in a grid whose velocity is lower by dv.
+  void boost(std::vector<double>& y, double dv) const {
+    for (std::size_t k = 0; k < col_.cells(); ++k) y[2 * k + 1] += y[2 * k] * dv;
+  }
+  struct Flight {
+    bool active = false;
+    double start = 0.0, position = 0.0, velocity = 0.0;  // t0, X(t0), V(t0)
+  };
   EulerianColumn<K> col_;
   WallKernel wall_;
-  double mass_, rho_c_, length_, fill_ = 0.0, reach_ = 0.0;
-  bool mirror_ = false;
+  double mass_, rho_c_, length_, g_, fill_ = 0.0, reach_ = 0.0;
+  bool mirror_ = false, follow_flight_ = false;
+  // The frame's state: the protocol runs one model once, in time order.
+  mutable Flight flight_;
+  mutable double wall_offset_ = 0.0, flight_bottom_ = 0.0;
 };
 
 std::string mass_lost_message(const char* phase, double t, double lost, double top) {
@@ -359,8 +430,8 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
   // velocity jumps there and CVODE restarts.
   auto base_in = [&](int segment, double t) {
     if (segment > 0 || t > tap.end_time())
-      return BaseMotion{tap.position(tap.end_time() + 1.0), 0.0, 0.0};
-    return BaseMotion{tap.position(t), tap.velocity(t), tap.acceleration(t)};
+      return BaseMotion{tap.position(tap.end_time() + 1.0), 0.0, 0.0, t};
+    return BaseMotion{tap.position(t), tap.velocity(t), tap.acceleration(t), t};
   };
   int segment = 0;
   auto base_at = [&](double t) { return base_in(segment, t); };
@@ -371,8 +442,9 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
   double work = 0.0, e_start = 0.0;  // J: the integral of Eq. 17's power, E at t = 0
   if (budget) r.energy_budget_residual = 0.0;
   const bool settled_rule =
-      s.rest_reference == RestReference::settled || (s.rest_reference == RestReference::automatic &&
-                                                     s.discretisation == Discretisation::eulerian);
+      s.rest_reference == RestReference::settled ||
+      (s.rest_reference == RestReference::automatic &&
+       s.discretisation == Discretisation::eulerian && s.base == BaseTreatment::mirror);
   core::SettledRest settled(threshold, s.settle_kinetic_fraction, s.settle_window);
   double t = 0.0, next_sample = 0.0;
   bool armed = false, on_base = true, launched = false, first = true;
@@ -405,7 +477,8 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
     cv.initialize(t, y);
     while (t < seg_end) {
       try {
-        if (!first) t = cv.step(std::min(seg_end, t + step_horizon), y);
+        if (!first)
+          t = cv.step(model.frame_step_limit(t, std::min(seg_end, t + step_horizon), base_at), y);
       } catch (const SolverError& e) {
         throw fail(t <= t_end ? "tap" : "decay after the tap", e);
       }
@@ -446,7 +519,7 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
                             en.interaction - rest.interaction, en.wall - rest.wall, zc, vc});
         if (s.profiles) {
           r.profile_time.push_back(t);
-          r.profile_base.push_back(b.position);
+          r.profile_base.push_back(model.grid_position(b));
           r.profiles.push_back(model.profile(y));
         }
         while (next_sample <= t) next_sample += s.sample_interval;
@@ -466,6 +539,11 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
         r.at_rest = true;
         r.tau_r = t;
         break;
+      }
+      model.note_state(y);
+      if (model.update_frame(b, y)) {  // the Eulerian grid starts or ends a flight
+        add(r.tap_stats, cv.stats());
+        cv.initialize(t, y);
       }
     }
     add(r.tap_stats, cv.stats());

@@ -146,15 +146,21 @@ std::vector<KeySpec> make_schema() {
       choice(
           "bsr.base", "wall_kernel", {"wall_kernel", "mirror"},
           "The base: the DEM's wall law as a kernel at z_b(t), or a mirror (the material's image "
-          "below the base enters the kernel; eps_w = eps; the Eulerian grid then moves with the "
-          "base). docs/bsr.md."),
+          "below the base enters the kernel; eps_w = eps). The Eulerian grid moves with the "
+          "base. docs/bsr.md."),
+      boolean("bsr.follow_flight", true,
+              "Eulerian grid, wall-kernel base: follow the column's free fall during flights, so "
+              "that the upwind fluxes do not smear the flying column (docs/bsr.md); false: the "
+              "grid moves with the base throughout."),
       boolean("bsr.energy_budget", true,
               "Monitor the energy budget of Eq. 17 along the tap (Lagrangian grid; three power "
               "evaluations per CVODE step)."),
-      choice("bsr.rest_reference", "auto", {"auto", "relaxed", "settled"},
-             "At rest when E(t) is back within the threshold of the relaxed state, or of the state "
-             "the column settles in after the tap (kinetic energy below 0.1 x the threshold for "
-             "0.05 s); auto: relaxed (Lagrangian), settled (Eulerian)."),
+      choice(
+          "bsr.rest_reference", "auto", {"auto", "relaxed", "settled"},
+          "At rest when E(t) is back within the threshold of the relaxed state, or of the state "
+          "the column settles in after the tap (kinetic energy below 0.1 x the threshold for "
+          "0.05 s); auto: relaxed, except settled on the Eulerian grid with the mirror base (its "
+          "numerical diffusion leaves the column above the relaxed state)."),
       choice("bsr.reconstruction", "muscl", {"first_order", "muscl"},
              "Eulerian grid: piecewise-constant cells or minmod-limited linear reconstruction."),
       real("bsr.grid_height_over_d", 0.0, 0.0, 1e6, false, false, "d",

@@ -636,5 +636,80 @@ TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
   EXPECT_LT(r.e_max, 2.0 * r.e0);
 }
 
+// tau_r on both grids with the default, wall-kernel base (the DEM's base law) and the default rest
+// rule (the relaxed state). Measured (N = 3, eps = 0.9, A = d, density_aware, bdf_band 1e-6):
+// Lagrangian 0.1920 / 0.19066 s (4 / 8 nodes per d; 16 and 32 fail: nodes 0 and 1 cross at the
+// base during the tap); Eulerian with the flight frame 0.553 / 0.19091 / 0.18861 s (d/8, d/16,
+// d/32; at d/8 the landing leaves E above the threshold until 0.55 s): +0.13 % and -1.1 % against
+// the Lagrangian 8-node value. Both columns land plastically and E(t) falls below the threshold at
+// the first landing, so this compares flight and landing, not a sequence of bounces.
+TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
+  const Material m = steel(0.9);
+  auto run = [&](Discretisation d, int per_d) {
+    BsrSettings s;
+    s.kernel = "density_aware";
+    s.discretisation = d;
+    s.n_particles = 3;
+    s.nodes_per_particle = per_d;
+    s.max_time = 1.0;
+    s.sample_interval = 0.0;
+    return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  };
+  const BsrResult l = run(Discretisation::lagrangian, 8), e = run(Discretisation::eulerian, 16);
+  std::printf(
+      "[ measured ] wall-kernel base: tau_r lagrangian (8/d) %.5g s, eulerian (d/16) %.5g s "
+      "(%+.2f %%)\n",
+      l.tau_r, e.tau_r, 100.0 * (e.tau_r / l.tau_r - 1.0));
+  ASSERT_TRUE(l.at_rest);
+  ASSERT_TRUE(e.at_rest);
+  EXPECT_NEAR(e.tau_r / l.tau_r, 1.0, 0.02);
+}
+
+// The flight frame (bsr.follow_flight, run.cpp): during the flight after the tap the grid follows
+// the column's free fall, so the column is at rest in the grid and keeps its shape, and E(t) stays
+// constant (no contact, no numerical diffusion). With the grid moving with the base the flying
+// column crosses the cells at ~1 m/s and the upwind fluxes smear it. Measured (N = 3, eps = 0.9,
+// A = d, d/4 cells): 22 occupied cells at 0.03 s and at 0.15 s in the flight frame,
+// E(0.15 s)/E(0.03 s) - 1 = -1e-10; with the grid on the base 28 -> 35 cells and -7e-5.
+TEST(BsrEulerian, TheFlightFrameKeepsTheFlyingColumnIntact) {
+  const Material m = steel(0.9);
+  auto run = [&](bool follow) {
+    BsrSettings s;
+    s.kernel = "density_aware";
+    s.discretisation = Discretisation::eulerian;
+    s.n_particles = 3;
+    s.nodes_per_particle = 4;
+    s.max_time = 0.16;
+    s.sample_interval = 1e-3;
+    s.profiles = true;
+    s.follow_flight = follow;
+    return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
+  };
+  const double floor = 1e-3 * close_packing_density(m);
+  auto extent = [&](const BsrResult& r, double t) {  // occupied cells at the first sample >= t
+    for (std::size_t i = 0; i < r.profile_time.size(); ++i)
+      if (r.profile_time[i] >= t) {
+        int n = 0;
+        for (double rho : r.profiles[i]) n += rho > floor;
+        return n;
+      }
+    return -1;
+  };
+  auto energy = [](const BsrResult& r, double t) {
+    for (const auto& x : r.series)
+      if (x.time >= t) return x.energy;
+    return std::nan("");
+  };
+  const BsrResult a = run(true), b = run(false);
+  std::printf(
+      "[ measured ] flight frame: occupied cells %d -> %d, E drift %.2e; grid on the base: %d -> "
+      "%d, E drift %.2e\n",
+      extent(a, 0.03), extent(a, 0.15), energy(a, 0.15) / energy(a, 0.03) - 1.0, extent(b, 0.03),
+      extent(b, 0.15), energy(b, 0.15) / energy(b, 0.03) - 1.0);
+  EXPECT_EQ(extent(a, 0.15), extent(a, 0.03));
+  EXPECT_NEAR(energy(a, 0.15) / energy(a, 0.03), 1.0, 1e-9);
+  EXPECT_GT(extent(b, 0.15), extent(b, 0.03) + 2);
+}
+
 }  // namespace
 }  // namespace tapdecay::bsr

@@ -132,6 +132,21 @@ struct EulerianGrid {
   BaseTreatment base = BaseTreatment::wall_kernel;
 };
 
+// The motion of the grid in the lab, and the base relative to it. with_base: the grid moves with
+// the base, the wall at z = 0 (the default; the mirror base needs it). In general (the flight
+// frame of the protocol, run.cpp) the grid is at X(t) with velocity V and acceleration A, and the
+// wall kernel sits at z = wall with velocity wall_velocity in the grid.
+struct GridFrame {
+  double position = 0.0, velocity = 0.0, acceleration = 0.0;  // X (m), V (m/s), A (m/s^2), lab
+  double wall = 0.0, wall_velocity = 0.0;                     // z_b - X (m), v_b - V (m/s)
+  GridFrame() = default;
+  GridFrame(double x, double v, double a, double w, double wv)
+      : position(x), velocity(v), acceleration(a), wall(w), wall_velocity(wv) {}
+  // Implicit on purpose: a base's state is the frame that moves with it.
+  GridFrame(BaseMotion b)  // NOLINT(google-explicit-constructor)
+      : position(b.position), velocity(b.velocity), acceleration(b.acceleration) {}
+};
+
 template <class K>
 class EulerianColumn {
  public:
@@ -150,11 +165,11 @@ class EulerianColumn {
 
   // Right-hand side for CVODE: 0, or 1 (recoverable) for a non-finite value or, with
   // refuse_negative_density, rho_k < -rho_vac; last_failure() says which cell and why.
-  int rhs(BaseMotion base, std::span<const double> y, std::span<double> ydot) const;
+  int rhs(const GridFrame& frame, std::span<const double> y, std::span<double> ydot) const;
   // Kinetic (sum q u dz/2), gravitational (sum rho g z dz), interaction (pair kernels:
   // 1/2 sum_kl rho_k rho_l dz^2 phi(z_k - z_l), k = l included: the quadrature of the continuum
   // double integral; density kernels: sum rho_k dz e(rho_bar_k)) and base (sum rho_k dz phi_w), J.
-  NodeEnergies energies(BaseMotion base, std::span<const double> y) const;
+  NodeEnergies energies(const GridFrame& frame, std::span<const double> y) const;
 
   double total_mass(std::span<const double> y) const;      // sum rho_k dz, kg
   double momentum(std::span<const double> y) const;        // sum q_k dz, kg m/s
@@ -179,7 +194,8 @@ class EulerianColumn {
   struct WallAverage {
     double theta = 0.0, potential = 0.0;  // the base's force and energy per unit mass of cell k
   };
-  WallAverage wall_average(std::span<const double> y, std::size_t k, double u) const;
+  // u: the cell's velocity relative to the wall.
+  WallAverage wall_average(double wall, std::span<const double> y, std::size_t k, double u) const;
   void velocities(std::span<const double> y) const;
   void smooth(std::span<const double> y) const;
 

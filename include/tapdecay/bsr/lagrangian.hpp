@@ -26,6 +26,7 @@ namespace tapdecay::bsr {
 
 struct BaseMotion {
   double position = 0.0, velocity = 0.0, acceleration = 0.0;
+  double time = 0.0;  // s, the time this state is of (the Eulerian grid's flight frame uses it)
 };
 
 // How the base acts on the continuum (docs/bsr.md, "The base"):

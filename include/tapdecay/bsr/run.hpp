@@ -25,7 +25,8 @@ std::string to_string(Discretisation d);
 
 // What E(t) must come back to for the column to be at rest: the relaxed state (the DEM column's
 // rule) or the state it settles in after the tap (E(t) within the threshold of the settled energy);
-// automatic: relaxed on the Lagrangian grid, settled on the Eulerian one.
+// automatic: relaxed, except settled on the Eulerian grid with the mirror base, where the grid's
+// numerical diffusion leaves the column above the relaxed state (docs/bsr.md).
 enum class RestReference { automatic, relaxed, settled };
 
 struct BsrSettings {
@@ -55,6 +56,9 @@ struct BsrSettings {
   // 2-core machine (density_aware, N = 20, 2 nodes, bdf_band 1e-4; 6 runs each): 0.53-0.86 s with
   // it, 0.49-0.74 s without.
   bool energy_budget = true;
+  // Eulerian, wall-kernel base: the grid follows the column's free fall during flights
+  // (docs/bsr.md, "The Eulerian grid in flight"); false: it moves with the base throughout.
+  bool follow_flight = true;
   double settle_window = 0.05;           // s, as dem::Protocol
   double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
@@ -81,8 +85,8 @@ struct BsrResult {
   CvodeStats relax_stats, tap_stats;
   std::vector<BsrSample> series;
   // With BsrSettings::profiles: at each sample time, the node positions (m, Lagrangian) or the
-  // cell densities (kg/m, Eulerian, cell k centred at (k + 1/2) dz above the base, which is at
-  // profile_base, m, in the lab).
+  // cell densities (kg/m, Eulerian, cell k centred at (k + 1/2) dz above the grid's z = 0, which
+  // is at profile_base, m, in the lab: the grid moves, docs/bsr.md).
   std::vector<double> profile_time, profile_base;
   std::vector<std::vector<double>> profiles;
   double cell_width = 0.0;  // m, Eulerian
