@@ -59,6 +59,12 @@ class SeriesWriter final : public dem::Observer {
     if (traj_ && s.z) {
       z_.insert(z_.end(), s.z->begin(), s.z->end());
       v_.insert(v_.end(), s.v->begin(), s.v->end());
+      if (s.x) {
+        x_.insert(x_.end(), s.x->begin(), s.x->end());
+        y_.insert(y_.end(), s.y->begin(), s.y->end());
+        vx_.insert(vx_.end(), s.vx->begin(), s.vx->end());
+        vy_.insert(vy_.end(), s.vy->begin(), s.vy->end());
+      }
     }
     if (multi_) multi_->sample(s, n_);
     if (forward_) forward_->sample(s);
@@ -74,6 +80,14 @@ class SeriesWriter final : public dem::Observer {
       const std::size_t rows = z_.size() / static_cast<std::size_t>(n_);
       traj_->write_matrix("z", rows, static_cast<std::size_t>(n_), z_);
       traj_->write_matrix("v", rows, static_cast<std::size_t>(n_), v_);
+      // slot2d and box3d: the lateral coordinates too, so that `tapdecay cg` can make full grids.
+      if (!x_.empty())
+        for (const auto& [name, data] :
+             {std::pair<const char*, const std::vector<double>*>{"x", &x_},
+              {"y", &y_},
+              {"vx", &vx_},
+              {"vy", &vy_}})
+          traj_->write_matrix(name, rows, static_cast<std::size_t>(n_), *data);
     }
   }
 
@@ -82,7 +96,7 @@ class SeriesWriter final : public dem::Observer {
   io::Appender<double> time_, energy_, kinetic_, grav_, elastic_, zcm_, vcm_;
   io::Appender<std::int32_t> contacts_;
   std::unique_ptr<io::Group> traj_;
-  std::vector<double> z_, v_;
+  std::vector<double> z_, v_, x_, y_, vx_, vy_;
   int n_;
   dem::Observer* forward_;
 

@@ -779,6 +779,18 @@ const std::vector<double>& Box3D<F>::v() const {
 }
 
 template <bool F>
+const typename Box3D<F>::Lateral& Box3D<F>::lateral() const {
+  Lateral& l = lateral_by_id_;
+  const std::size_t n = x_.size();
+  l.x.resize(n), l.y.resize(n), l.vx.resize(n), l.vy.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(id_[i]);
+    l.x[k] = x_[i], l.y[k] = y_[i], l.vx[k] = vx_[i], l.vy[k] = vy_[i];
+  }
+  return l;
+}
+
+template <bool F>
 std::array<double, 3> Box3D<F>::wall_spring(int particle_id, int wall) const {
   if constexpr (F) {
     for (std::size_t i = 0; i < id_.size(); ++i)

@@ -202,9 +202,21 @@ void Location::write(const std::string& name, const std::vector<std::string>& v)
 }
 void Location::write_matrix(const std::string& name, std::size_t rows, std::size_t cols,
                             const std::vector<double>& row_major) {
+  write_array(name, {rows, cols}, row_major);
+}
+void Location::write_array(const std::string& name, const std::vector<std::size_t>& dims,
+                           const std::vector<double>& row_major) {
+  std::size_t n = 1;
+  for (std::size_t d : dims) n *= d;
+  if (n != row_major.size() && !row_major.empty())
+    throw std::runtime_error("HDF5: dataset " + name + " holds " +
+                             std::to_string(row_major.size()) + " values, its shape " +
+                             std::to_string(n));
   Lock lock(hdf5_mutex());
-  const hsize_t dims[2] = {rows, cols};
-  Handle space(check(H5Screate_simple(2, dims, nullptr), "dataspace"), H5Sclose);
+  const std::vector<hsize_t> hd(dims.begin(), dims.end());
+  Handle space(
+      check(H5Screate_simple(static_cast<int>(hd.size()), hd.data(), nullptr), "dataspace"),
+      H5Sclose);
   Handle ds(check(H5Dcreate2(id(), name.c_str(), H5T_NATIVE_DOUBLE, space.id(), H5P_DEFAULT,
                              H5P_DEFAULT, H5P_DEFAULT),
                   "create dataset " + name),

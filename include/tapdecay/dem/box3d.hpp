@@ -92,6 +92,12 @@ class Box3D {
   // z and v_z of every particle in the order of creation (the arrays are re-sorted internally).
   const std::vector<double>& z() const;
   const std::vector<double>& v() const;
+  // x, y, v_x, v_y of every particle in the order of creation (the trajectories of the
+  // multi-column scenes, which their coarse-graining needs; issue #5).
+  struct Lateral {
+    std::vector<double> x, y, vx, vy;
+  };
+  const Lateral& lateral() const;
 
   // Diagnostics of the time series. Granular temperature per axis, T_k = <(v_k - <v_k>)^2>
   // (m^2/s^2, DESIGN.md section 2); packing fraction N V_p / (L1 L2 2 <z>) (a bed of uniform
@@ -152,6 +158,7 @@ class Box3D {
   double dt_ = 0.0;
   std::int64_t builds_ = 0;
   mutable std::vector<double> z_by_id_, v_by_id_;
+  mutable Lateral lateral_by_id_;
   std::vector<double> partial_;  // per-chunk partial sums
 };
 

@@ -46,6 +46,12 @@ struct Sample {
   int contacts;
   const std::vector<double>* z = nullptr;  // set only when trajectories are requested
   const std::vector<double>* v = nullptr;
+  // Multi-column scenes with trajectories: x, y, v_x, v_y of every particle in creation order
+  // (the coarse-graining of slot2d/box3d needs them, issue #5); null for the 1D column.
+  const std::vector<double>* x = nullptr;
+  const std::vector<double>* y = nullptr;
+  const std::vector<double>* vx = nullptr;
+  const std::vector<double>* vy = nullptr;
   // Collisions since the tap began (contacts that opened), particle-particle and particle-wall.
   std::int64_t collisions_pp = 0, collisions_pw = 0;
   // Multi-column scenes only (box3d.hpp); NaN and null for the 1D column. Granular temperature
@@ -186,6 +192,10 @@ class TapRun {
     if (p_.trajectories) {
       smp.z = &s_.z();
       smp.v = &s_.v();
+      if constexpr (requires(const Scene& x) { x.lateral(); }) {
+        const auto& lat = s_.lateral();
+        smp.x = &lat.x, smp.y = &lat.y, smp.vx = &lat.vx, smp.vy = &lat.vy;
+      }
     }
     smp.collisions_pp = r_.collisions_pp;
     smp.collisions_pw = r_.collisions_pw;

@@ -56,6 +56,9 @@ class Location {
   void write(const std::string& name, const std::vector<std::string>& v);
   void write_matrix(const std::string& name, std::size_t rows, std::size_t cols,
                     const std::vector<double>& row_major);
+  // An n-dimensional dataset (row-major, last index fastest); write_matrix is its rank-2 case.
+  void write_array(const std::string& name, const std::vector<std::size_t>& dims,
+                   const std::vector<double>& row_major);
   std::vector<double> read_reals(const std::string& name) const;
   std::vector<std::int64_t> read_integers(const std::string& name) const;
   std::vector<std::string> read_strings(const std::string& name) const;
