@@ -97,6 +97,8 @@ ContinuumComparison continue_with_bsr(const CgSeries& dem, const bsr::Material& 
                                       const ContinuumStart& start) {
   if (dem.fields.empty() || dem.z.size() != dem.fields.size())
     throw InputError({"continuum start: the coarse-grained series holds no snapshots"});
+  if (dem.settings.dim != 1)
+    throw InputError({"continuum start: the continuum engine solves the 1D column only"});
   if (dem.settings.boundary != Boundary::mirror_base || std::abs(dem.edges.front()) > 1e-12)
     throw InputError(
         {"continuum start: needs profiles with coarse_grain.boundary = mirror_base on cells "

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <ctime>
 #include <limits>
+#include <stdexcept>
 
 #include "tapdecay/bridge/continuum.hpp"
 #include "tapdecay/core/error.hpp"
@@ -25,7 +26,42 @@ CgSettings read_settings(const core::Case& c) {
   s.spacing = c.real("coarse_grain.spacing_over_d") * d;
   s.interval = c.real("coarse_grain.interval");
   s.time_width = c.real("coarse_grain.time_width");
+  s.grid = c.boolean("coarse_grain.grid");
+  s.grid_spacing = c.real("coarse_grain.grid_spacing_over_d") * d;
+  s.method = c.string("coarse_grain.method") == "fft" ? GridMethod::fft : GridMethod::direct;
+  const std::string& type = c.string("scene.type");
+  if (type != "column1d") {
+    s.dim = type == "slot2d" ? 2 : 3;
+    // As dem::dem_parameters builds the box: the slot is one diameter deep.
+    s.width_x = c.real("scene.width_x_over_d") * d;
+    s.width_y = type == "slot2d" ? d : c.real("scene.width_y_over_d") * d;
+    s.sides = c.string("scene.lateral_boundary") == "periodic" ? Sides::periodic : Sides::walls;
+  }
   return s;
+}
+
+// What a full grid cannot do with these settings (empty: it can).
+std::vector<std::string> grid_problems(const CgSettings& s) {
+  std::vector<std::string> p;
+  if (!s.grid) return p;
+  if (s.dim == 1) {
+    p.push_back(
+        "coarse_grain.grid = true: full grids are for scene.type = \"slot2d\" or \"box3d\"; "
+        "the column's profiles are its grid");
+    return p;
+  }
+  // The lateral images (one reflection or one period per side) cover the kernel only when its
+  // support fits in the box; wider kernels would need images of images.
+  const double c = Kernel(s.kernel, s.dim, s.width).cutoff();
+  const double narrow = s.dim == 3 ? std::min(s.width_x, s.width_y) : s.width_x;
+  if (c > narrow)
+    p.push_back("coarse_grain.width_over_d: the kernel's support radius " + std::to_string(c) +
+                " m exceeds the box width " + std::to_string(narrow) +
+                " m; a full grid needs it inside the box (allowed: cutoff <= the narrowest "
+                "lateral width; the Gaussian's cutoff is 3 w, Lucy's 3.3-3.5 w)");
+  if (s.grid_spacing > s.width_x)
+    p.push_back("coarse_grain.grid_spacing_over_d must not exceed scene.width_x_over_d");
+  return p;
 }
 
 // Snapshot selection shared by the recorder and `tapdecay cg`: the first sample at or after each
@@ -63,6 +99,7 @@ CgSettings cg_settings(const core::Case& c) {
     problems.push_back(
         "coarse_grain.interval must be 0 (every sample) or >= "
         "output.sample_interval: snapshots are taken from the samples");
+  for (std::string& p : grid_problems(s)) problems.push_back(std::move(p));
   if (!problems.empty()) throw InputError(problems);
   return s;
 }
@@ -71,13 +108,91 @@ double base_position(const core::Waveform& tap, double t) {
   return t > tap.end_time() ? tap.position(tap.end_time() + 1.0) : tap.position(t);
 }
 
-void coarse_grain_column(CgSeries& s) {
-  const Kernel k(s.settings.kernel, 1, s.settings.width);
-  const double c = k.cutoff(), h = s.settings.spacing;
-  const bool mirror = s.settings.boundary == Boundary::mirror_base;
+double CgSettings::lateral_area() const {
+  return dim == 1 ? 1.0 : dim == 2 ? width_x : width_x * width_y;
+}
+
+Particles snapshot_particles(const CgSeries& s, std::size_t t) {
+  const int d = s.settings.dim;
+  const std::size_t n = s.z[t].size();
+  if (d > 1 && (s.x.size() <= t || s.x[t].size() != n || s.vx[t].size() != n ||
+                (d == 3 && (s.y.size() <= t || s.y[t].size() != n || s.vy[t].size() != n))))
+    throw InputError({"coarse-graining: a " + std::to_string(d) +
+                      "D snapshot needs the lateral positions and velocities of every particle"});
+  Particles p;
+  p.dim = d;
+  p.m.assign(n, s.mass);
+  p.x.resize(n * d);
+  p.v.resize(n * d);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (d > 1) p.x[i * d] = s.x[t][i], p.v[i * d] = s.vx[t][i];
+    if (d == 3) p.x[i * d + 1] = s.y[t][i], p.v[i * d + 1] = s.vy[t][i];
+    p.x[i * d + d - 1] = s.z[t][i];
+    p.v[i * d + d - 1] = s.v[t][i];
+  }
+  return p;
+}
+
+namespace {
+
+// The lateral images of a full grid (docs/bridge.md). On an axis [0, L]: walls reflect, with
+// images at 2kL - x and 2kL + x (the orbit of x under the reflections at 0 and L); periodic sides
+// repeat, images at x + kL. Only images within the kernel's reach c of [0, L] are kept. Images
+// carry the particle's mass and velocity (an even, resp. periodic, extension of the fields, as
+// mirror_base is at the base), so that over the box the kernel mass of a particle and its images
+// is exactly 1, and on the node set (cell centres tiling [0, L], itself invariant under the
+// reflections) the node sum over the box equals the node sum of the particle alone over the
+// unbounded lattice: mass and momentum are conserved up to the kernel's quadrature error.
+std::vector<double> axis_images(double x, double len, double c, Sides sides) {
+  std::vector<double> out;
+  const long reach = static_cast<long>(std::ceil(c / len)) + 1;
+  for (long k = -reach; k <= reach; ++k) {
+    // One image per element of the group (a particle on a wall has two coinciding ones).
+    const bool walls = sides == Sides::walls;
+    const double shift = static_cast<double>(walls ? 2 * k : k) * len;
+    for (int r = 0; r < (walls ? 2 : 1); ++r) {
+      const double img = shift + (r == 0 ? x : -x);
+      if (img > -c && img < len + c) out.push_back(img);
+    }
+  }
+  return out;
+}
+
+Particles with_lateral_images(const Particles& p, const CgSettings& s, double c) {
+  const int d = p.dim;
+  Particles out;
+  out.dim = d;
+  const std::array<double, 2> len{s.width_x, s.width_y};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::vector<double> ix = axis_images(p.x[i * d], len[0], c, s.sides);
+    const std::vector<double> iy =
+        d == 3 ? axis_images(p.x[i * d + 1], len[1], c, s.sides) : std::vector<double>{0.0};
+    for (double xi : ix)
+      for (double yi : iy) {
+        out.x.push_back(xi);
+        if (d == 3) out.x.push_back(yi);
+        out.x.push_back(p.x[i * d + d - 1]);
+        out.v.insert(out.v.end(), p.v.begin() + static_cast<long>(i * d),
+                     p.v.begin() + static_cast<long>((i + 1) * d));
+        out.m.push_back(p.m[i]);
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+void coarse_grain_series(CgSeries& s) {
+  const CgSettings& st = s.settings;
+  const int d = st.dim;
+  const Kernel k(st.kernel, d, st.width);
+  const double c = k.cutoff(), h = st.spacing;
+  const bool mirror = st.boundary == Boundary::mirror_base;
   s.fields.clear();
   s.edges.clear();
+  s.grid_fields.clear();
   if (s.time.empty()) return;
+  if (const auto p = grid_problems(st); !p.empty()) throw InputError(p);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (std::size_t t = 0; t < s.time.size(); ++t) {
     lo = std::min(lo, s.base[t]);
@@ -96,78 +211,189 @@ void coarse_grain_column(CgSeries& s) {
                       " snapshots is too large; raise coarse_grain.spacing_over_d or "
                       "coarse_grain.interval"});
   for (long i = i0; i <= i1; ++i) s.edges.push_back(static_cast<double>(i) * h);
-  std::vector<Fields> raw;
-  raw.reserve(s.time.size());
-  for (std::size_t t = 0; t < s.time.size(); ++t) {
-    Particles p;
-    p.dim = 1;
-    p.x = s.z[t];
-    p.v = s.v[t];
-    p.m.assign(p.x.size(), s.mass);
-    CgOptions o;
-    o.boundary = s.settings.boundary;
-    o.base = s.base[t];
-    raw.push_back(profile_cells(p, k, s.edges, o));
+  if (st.grid) {
+    // Nodes at cell centres: laterally round(L/h) cells tile the footprint exactly (a node set
+    // that the side walls' reflections and the period map onto itself); along z the centres
+    // of the cells [k hg, (k + 1) hg] covering [lo, hi], so that a base at z = 0 is a cell face.
+    UniformGrid& g = s.grid;
+    g = UniformGrid{};
+    g.dim = d;
+    const double hg = st.grid_spacing;
+    const std::array<double, 2> len{st.width_x, st.width_y};
+    for (int a = 0; a + 1 < d; ++a) {
+      const auto n = static_cast<std::size_t>(std::max(1.0, std::round(len[a] / hg)));
+      g.count[a] = n;
+      g.spacing[a] = len[a] / static_cast<double>(n);
+      g.origin[a] = 0.5 * g.spacing[a];
+    }
+    const long k0 = static_cast<long>(std::floor(lo / hg)),
+               k1 = static_cast<long>(std::ceil(hi / hg));
+    g.count[d - 1] = static_cast<std::size_t>(std::max(1L, k1 - k0));
+    g.spacing[d - 1] = hg;
+    g.origin[d - 1] = (static_cast<double>(k0) + 0.5) * hg;
+    const double nodes = static_cast<double>(g.size());
+    if (nodes * static_cast<double>(s.time.size()) > kMaxValuesPerField)
+      throw InputError({"coarse-graining: a full grid of " + std::to_string(g.size()) +
+                        " nodes x " + std::to_string(s.time.size()) +
+                        " snapshots is too large; raise coarse_grain.grid_spacing_over_d or "
+                        "coarse_grain.interval"});
   }
-  s.fields = time_smooth(raw, s.time, s.settings.time_width);
+  std::vector<Fields> raw, raw_grid;
+  raw.reserve(s.time.size());
+  double source_mass = 0.0;
+  for (std::size_t t = 0; t < s.time.size(); ++t) {
+    const Particles p = snapshot_particles(s, t);
+    CgOptions o;
+    o.boundary = st.boundary;
+    o.base = s.base[t];
+    o.lateral_area = st.lateral_area();
+    // The profiles integrate the kernel over the whole lateral plane (its marginal), so each
+    // particle's mass is counted once whatever the sides are: no lateral images here.
+    raw.push_back(profile_cells(p, k, s.edges, o));
+    if (st.grid) {
+      const Particles pi = with_lateral_images(p, st, c);
+      double m = 0.0;
+      for (double x : pi.m) m += x;
+      source_mass = std::max(source_mass, m * (mirror ? 2.0 : 1.0));
+      CgOptions og = o;
+      og.lateral_area = 1.0;
+      raw_grid.push_back(st.method == GridMethod::fft ? grid_fields_fft(pi, k, s.grid, og)
+                                                      : grid_fields(pi, k, s.grid, og));
+    }
+  }
+  s.fields = time_smooth(raw, s.time, st.time_width);
+  if (st.grid) {
+    s.grid_fields = time_smooth(raw_grid, s.time, st.time_width);
+    s.grid_fft_error_bound =
+        st.method == GridMethod::fft ? fft_error_bound(k, s.grid) * source_mass : 0.0;
+  }
 }
+
+namespace {
+
+std::string_view sides_name(Sides s) {
+  return s == Sides::walls ? "walls" : s == Sides::periodic ? "periodic" : "none";
+}
+
+// The five fields of a series of snapshots as arrays [nt, points..., (D, (D))]: density and
+// temperature [nt, points...], vectors with a trailing D, tensors with D, D. In 1D the trailing
+// axes are left out (the layout of the column's /coarse_grain, unchanged).
+void write_fields(io::Location& g, const std::vector<Fields>& fields,
+                  const std::vector<std::size_t>& points, int dim) {
+  std::vector<std::size_t> scalar{fields.size()};
+  scalar.insert(scalar.end(), points.begin(), points.end());
+  std::vector<std::size_t> vector = scalar, tensor = scalar;
+  if (dim > 1) {
+    vector.push_back(static_cast<std::size_t>(dim));
+    tensor.push_back(static_cast<std::size_t>(dim));
+    tensor.push_back(static_cast<std::size_t>(dim));
+  }
+  auto write = [&](const char* name, const std::vector<std::size_t>& shape, auto get) {
+    std::vector<double> m;
+    for (const Fields& f : fields) {
+      const std::vector<double>& v = get(f);
+      m.insert(m.end(), v.begin(), v.end());
+    }
+    g.write_array(name, shape, m);
+  };
+  write("density", scalar, [](const Fields& f) -> const std::vector<double>& { return f.density; });
+  write("momentum", vector,
+        [](const Fields& f) -> const std::vector<double>& { return f.momentum; });
+  write("velocity", vector,
+        [](const Fields& f) -> const std::vector<double>& { return f.velocity; });
+  write("kinetic_stress", tensor,
+        [](const Fields& f) -> const std::vector<double>& { return f.kinetic_stress; });
+  write("granular_temperature", scalar,
+        [](const Fields& f) -> const std::vector<double>& { return f.granular_temperature; });
+}
+
+// Integrals of the fields with point (cell) volumes dv: mass, momentum ([nt] in 1D, else
+// [nt, D]) and the energy split, the conservation checks of docs/bridge.md.
+void write_integrals(io::Location& g, const std::vector<Fields>& fields,
+                     const std::vector<double>& dv, int dim) {
+  std::vector<double> mass, momentum, flow, thermal;
+  for (const Fields& f : fields) {
+    double m = 0, ef = 0, et = 0;
+    std::vector<double> p(static_cast<std::size_t>(dim), 0.0);
+    for (std::size_t i = 0; i < f.points; ++i) {
+      m += f.density[i] * dv[i];
+      for (int a = 0; a < dim; ++a) {
+        const std::size_t ia = i * dim + a;
+        p[a] += f.momentum[ia] * dv[i];
+        ef += 0.5 * f.density[i] * f.velocity[ia] * f.velocity[ia] * dv[i];
+        et += 0.5 * f.kinetic_stress[ia * dim + a] * dv[i];
+      }
+    }
+    mass.push_back(m), flow.push_back(ef), thermal.push_back(et);
+    momentum.insert(momentum.end(), p.begin(), p.end());
+  }
+  g.write("total_mass", mass);
+  if (dim == 1)
+    g.write("total_momentum", momentum);
+  else
+    g.write_matrix("total_momentum", fields.size(), static_cast<std::size_t>(dim), momentum);
+  g.write("kinetic_energy_flow", flow);
+  g.write("kinetic_energy_thermal", thermal);
+}
+
+}  // namespace
 
 void write_coarse_grain(io::Location& where, const CgSeries& s) {
   io::Group g = where.create_group("coarse_grain");
-  const Kernel k(s.settings.kernel, 1, s.settings.width);
-  g.attr("kernel", std::string(kernel_shape_name(s.settings.kernel)));
-  g.attr("boundary", std::string(boundary_name(s.settings.boundary)));
-  g.attr("dimension", std::int64_t{1});
-  g.attr("width", s.settings.width);
+  const CgSettings& st = s.settings;
+  const int d = st.dim;
+  const Kernel k(st.kernel, d, st.width);
+  g.attr("kernel", std::string(kernel_shape_name(st.kernel)));
+  g.attr("boundary", std::string(boundary_name(st.boundary)));
+  g.attr("dimension", std::int64_t{d});
+  g.attr("width", st.width);
   g.attr("cutoff", k.cutoff());
-  g.attr("spacing", s.settings.spacing);
-  g.attr("interval", s.settings.interval);
-  g.attr("time_width", s.settings.time_width);
+  g.attr("spacing", st.spacing);
+  g.attr("interval", st.interval);
+  g.attr("time_width", st.time_width);
   g.attr("particle_mass", s.mass);
   g.attr("n_particles",
          static_cast<std::int64_t>(s.z.empty() ? 0 : static_cast<std::int64_t>(s.z[0].size())));
   g.attr("density_floor", s.fields.empty() ? 0.0 : s.fields[0].density_floor);
+  g.attr("lateral_area", st.lateral_area());
+  if (d > 1) {
+    g.attr("width_x", st.width_x);
+    g.attr("width_y", st.width_y);
+    g.attr("sides", std::string(sides_name(st.sides)));
+  }
   g.write("time", s.time);
   g.write("base", s.base);
   g.write("z_edges", s.edges);
-  std::vector<double> centres;
-  for (std::size_t i = 0; i + 1 < s.edges.size(); ++i)
+  std::vector<double> centres, dv;
+  for (std::size_t i = 0; i + 1 < s.edges.size(); ++i) {
     centres.push_back(0.5 * (s.edges[i] + s.edges[i + 1]));
-  g.write("z", centres);
-  const std::size_t nt = s.fields.size(), nz = centres.size();
-  auto matrix = [&](const char* name, auto get) {
-    std::vector<double> m;
-    m.reserve(nt * nz);
-    for (const Fields& f : s.fields) {
-      const std::vector<double>& v = get(f);
-      m.insert(m.end(), v.begin(), v.end());
-    }
-    g.write_matrix(name, nt, nz, m);
-  };
-  matrix("density", [](const Fields& f) -> const std::vector<double>& { return f.density; });
-  matrix("momentum", [](const Fields& f) -> const std::vector<double>& { return f.momentum; });
-  matrix("velocity", [](const Fields& f) -> const std::vector<double>& { return f.velocity; });
-  matrix("kinetic_stress",
-         [](const Fields& f) -> const std::vector<double>& { return f.kinetic_stress; });
-  matrix("granular_temperature",
-         [](const Fields& f) -> const std::vector<double>& { return f.granular_temperature; });
-  // Integrals over the cells: the conservation checks and the energy split of the fields.
-  std::vector<double> mass, momentum, flow, thermal;
-  for (const Fields& f : s.fields) {
-    double m = 0, p = 0, ef = 0, et = 0;
-    for (std::size_t i = 0; i < nz; ++i) {
-      const double dz = s.edges[i + 1] - s.edges[i];
-      m += f.density[i] * dz;
-      p += f.momentum[i] * dz;
-      ef += 0.5 * f.density[i] * f.velocity[i] * f.velocity[i] * dz;
-      et += 0.5 * f.kinetic_stress[i] * dz;
-    }
-    mass.push_back(m), momentum.push_back(p), flow.push_back(ef), thermal.push_back(et);
+    dv.push_back((s.edges[i + 1] - s.edges[i]) * st.lateral_area());
   }
-  g.write("total_mass", mass);
-  g.write("total_momentum", momentum);
-  g.write("kinetic_energy_flow", flow);
-  g.write("kinetic_energy_thermal", thermal);
+  g.write("z", centres);
+  write_fields(g, s.fields, {centres.size()}, d);
+  write_integrals(g, s.fields, dv, d);
+  if (!st.grid) return;
+  // The full grid: node coordinates per axis, fields [nt, nx, (ny,) nz, ...], and the node sums
+  // (each node a cell of volume prod h_a).
+  io::Group gg = g.create_group("grid");
+  const UniformGrid& grid = s.grid;
+  gg.attr("method", std::string(st.method == GridMethod::fft ? "fft" : "direct"));
+  gg.attr("fft_error_bound", s.grid_fft_error_bound);
+  gg.attr("density_floor", s.grid_fields.empty() ? 0.0 : s.grid_fields[0].density_floor);
+  const char* axis_names[3] = {"x", d == 3 ? "y" : "z", "z"};
+  std::vector<std::size_t> points;
+  double cell = 1.0;
+  for (int a = 0; a < d; ++a) {
+    std::vector<double> nodes(grid.count[a]);
+    for (std::size_t i = 0; i < nodes.size(); ++i)
+      nodes[i] = grid.origin[a] + static_cast<double>(i) * grid.spacing[a];
+    gg.write(axis_names[a], nodes);
+    gg.attr(std::string("spacing_") + axis_names[a], grid.spacing[a]);
+    points.push_back(grid.count[a]);
+    cell *= grid.spacing[a];
+  }
+  write_fields(gg, s.grid_fields, points, d);
+  write_integrals(gg, s.grid_fields, std::vector<double>(grid.size(), cell), d);
 }
 
 CgRecorder::CgRecorder(const CgSettings& s, double mass, const core::Waveform& tap,
@@ -183,6 +409,16 @@ void CgRecorder::sample(const dem::Sample& smp) {
     series_.base.push_back(base_position(tap_, smp.time));
     series_.z.push_back(*smp.z);
     series_.v.push_back(*smp.v);
+    if (series_.settings.dim > 1) {
+      // A multi-column scene hands out its lateral state with the trajectories (engine.hpp).
+      if (!smp.x) throw std::logic_error("coarse-graining a slot or box needs x, y in the samples");
+      series_.x.push_back(*smp.x);
+      series_.vx.push_back(*smp.vx);
+      if (series_.settings.dim == 3) {
+        series_.y.push_back(*smp.y);
+        series_.vy.push_back(*smp.vy);
+      }
+    }
   }
   if (forward_) forward_->sample(smp);
 }
@@ -192,7 +428,7 @@ void CgRecorder::progress(double t, double e, double thr) {
 }
 
 void CgRecorder::finish(io::Location& f) {
-  coarse_grain_column(series_);
+  coarse_grain_series(series_);
   write_coarse_grain(f, series_);
 }
 
@@ -238,17 +474,42 @@ CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
     const std::vector<double> z = traj.read_reals("z"), v = traj.read_reals("v");
     if (z.size() != time.size() * n || v.size() != z.size())
       throw InputError({run.string() + ": /trajectories do not match /series/time and N"});
+    const int dim = s.settings.dim;
+    std::vector<double> x, vx, y, vy;
+    if (dim > 1) {
+      if (!traj.has("x"))
+        throw InputError({run.string() + ": a " + c.string("scene.type") +
+                          " run file without /trajectories/x (written before the lateral "
+                          "trajectories were stored); rerun the case"});
+      x = traj.read_reals("x"), vx = traj.read_reals("vx");
+      y = traj.read_reals("y"), vy = traj.read_reals("vy");
+      for (const auto* a : {&x, &vx, &y, &vy})
+        if (a->size() != z.size())
+          throw InputError({run.string() + ": /trajectories x, y, vx, vy do not match z"});
+    }
+    auto row = [&](const std::vector<double>& a, std::size_t t) {
+      return std::vector<double>(a.begin() + static_cast<long>(t * n),
+                                 a.begin() + static_cast<long>((t + 1) * n));
+    };
     double next = 0.0;
     for (std::size_t t = 0; t < time.size(); ++t) {
       if (!take_snapshot(time[t], s.settings.interval, next)) continue;
       s.time.push_back(time[t]);
       s.base.push_back(base_position(*tap, time[t]));
-      s.z.emplace_back(z.begin() + t * n, z.begin() + (t + 1) * n);
-      s.v.emplace_back(v.begin() + t * n, v.begin() + (t + 1) * n);
+      s.z.push_back(row(z, t));
+      s.v.push_back(row(v, t));
+      if (dim > 1) s.x.push_back(row(x, t)), s.vx.push_back(row(vx, t));
+      if (dim == 3) s.y.push_back(row(y, t)), s.vy.push_back(row(vy, t));
     }
     case_text = c.to_toml();
+    if (continuum && dim != 1)
+      throw InputError(
+          {"--continuum: the continuum engine solves the 1D column only; this run "
+           "is a " +
+           c.string("scene.type")});
+    if (const auto p = grid_problems(s.settings); !p.empty()) throw InputError(p);
   }
-  coarse_grain_column(s);
+  coarse_grain_series(s);
   if (continuum)
     result.continuum = std::make_shared<ContinuumComparison>(
         continue_with_bsr(s, material, gravity, *tap, *continuum));

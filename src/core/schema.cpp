@@ -172,7 +172,9 @@ std::vector<KeySpec> make_schema() {
       text("output.name", "", "Run name; empty: the case file's name."),
       real("output.sample_interval", 1e-2, 0.0, 1e6, false, false, "s",
            "Time between samples of the /series datasets; 0 disables them."),
-      boolean("output.trajectories", false, "Also store z and v of every particle at each sample."),
+      boolean("output.trajectories", false,
+              "Also store z and v of every particle at each sample (slot2d/box3d: x, y, v_x, v_y "
+              "too)."),
       boolean("output.write_file", true,
               "Write the HDF5 run file (sweeps always write one per run)."),
 
@@ -180,7 +182,7 @@ std::vector<KeySpec> make_schema() {
       // /coarse_grain in its run file; `tapdecay cg` reads the same keys.
       boolean("coarse_grain.enabled", false,
               "Store coarse-grained profiles rho, j, V, sigma_k, T(z, t) in the run file (DEM; "
-              "docs/bridge.md)."),
+              "laterally averaged in slot2d/box3d; docs/bridge.md)."),
       choice("coarse_grain.kernel", "gaussian", {"gaussian", "lucy"},
              "Kernel: Gaussian cut off at 3w (normalised over its support) or Lucy."),
       real("coarse_grain.width_over_d", 0.5, 0.0, 100.0, true, false, "",
@@ -195,6 +197,15 @@ std::vector<KeySpec> make_schema() {
       choice("coarse_grain.boundary", "mirror_base", {"mirror_base", "none"},
              "mirror_base: image particles below the base, fields zero under it (mass and "
              "momentum integrate to the totals); none: the kernel spills below the base."),
+      boolean("coarse_grain.grid", false,
+              "slot2d/box3d: also store full grids of the fields, (x, z) / (x, y, z), with "
+              "image particles at the side walls or periodic sides (big: off by default)."),
+      real("coarse_grain.grid_spacing_over_d", 0.25, 0.0, 100.0, true, false, "",
+           "Node spacing of the full grid over d (laterally rounded so that cells tile the "
+           "footprint)."),
+      choice("coarse_grain.method", "direct", {"direct", "fft"},
+             "Full grid: direct sum over the particles, or deposit and FFT convolution "
+             "(error bound in docs/bridge.md). The profiles are always direct."),
 
       integer("sweep.ensemble", 1, 1, 1000,
               "Runs per sweep point, member k with tap.amplitude_relative_shift = k * "

@@ -36,7 +36,7 @@ CgSeries flying_bed(Boundary boundary) {
     s.z.push_back(z);
     s.v.push_back(v);
   }
-  coarse_grain_column(s);
+  coarse_grain_series(s);
   return s;
 }
 
