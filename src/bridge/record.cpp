@@ -231,12 +231,14 @@ void coarse_grain_series(CgSeries& s) {
     g.count[d - 1] = static_cast<std::size_t>(std::max(1L, k1 - k0));
     g.spacing[d - 1] = hg;
     g.origin[d - 1] = (static_cast<double>(k0) + 0.5) * hg;
-    const double nodes = static_cast<double>(g.size());
-    if (nodes * static_cast<double>(s.time.size()) > kMaxValuesPerField)
+    // The largest field is the kinetic stress, D x D values per node.
+    const double values = static_cast<double>(g.size() * static_cast<std::size_t>(d * d));
+    if (values * static_cast<double>(s.time.size()) > kMaxValuesPerField)
       throw InputError({"coarse-graining: a full grid of " + std::to_string(g.size()) +
-                        " nodes x " + std::to_string(s.time.size()) +
-                        " snapshots is too large; raise coarse_grain.grid_spacing_over_d or "
-                        "coarse_grain.interval"});
+                        " nodes x " + std::to_string(s.time.size()) + " snapshots (x " +
+                        std::to_string(d * d) +
+                        " stress components) is too large; raise "
+                        "coarse_grain.grid_spacing_over_d or coarse_grain.interval"});
   }
   std::vector<Fields> raw, raw_grid;
   raw.reserve(s.time.size());
