@@ -72,6 +72,48 @@ def gaussian_column(path, with_group=True):
         g["total_mass"] = rho.sum(axis=1) * D / 4
 
 
+def box_with_grid(path, bad_shape=False):
+    """A box3d-like /coarse_grain: laterally averaged profiles (D = 3, per unit volume) and a full
+    grid [n_t, n_x, n_y, n_z] of one Gaussian blob rising at 1 m/s in a 4 d x 3 d box."""
+    t = np.linspace(0.0, 0.05, 6)
+    lx, ly, w = 4 * D, 3 * D, D / 2
+    edges = np.arange(0, 81) * D / 4
+    z = 0.5 * (edges[1:] + edges[:-1])
+    zc = 5 * D + 1.0 * t
+    rho_z = N * M * np.exp(-(z[None, :] - zc[:, None])**2 / (2 * w * w)) / (
+        np.sqrt(2 * np.pi) * w * lx * ly)
+    x, y = (np.arange(16) + 0.5) * D / 4, (np.arange(12) + 0.5) * D / 4
+    r2 = ((x[None, :, None, None] - lx / 2)**2 + (y[None, None, :, None] - ly / 2)**2 +
+          (z[None, None, None, :] - zc[:, None, None, None])**2)
+    rho = N * M * np.exp(-r2 / (2 * w * w)) / (2 * np.pi * w * w)**1.5
+    vel = np.zeros(rho.shape + (3,))
+    vel[..., 2] = 1.0
+    with h5py.File(path, "w") as f:
+        f.attrs["case"] = "[particles]\ndiameter = 0.005\n"
+        g = f.create_group("coarse_grain")
+        g.attrs["kernel"], g.attrs["boundary"] = "gaussian", "mirror_base"
+        g.attrs["dimension"], g.attrs["n_particles"] = 3, N
+        g.attrs["width"], g.attrs["spacing"], g.attrs["particle_mass"] = w, D / 4, M
+        g.attrs["density_floor"], g.attrs["lateral_area"] = 1e-9, lx * ly
+        g["time"], g["base"], g["z_edges"], g["z"] = t, np.zeros_like(t), edges, z
+        g["density"] = rho_z
+        v = np.zeros(rho_z.shape + (3,))
+        v[..., 2] = 1.0
+        g["momentum"], g["velocity"] = rho_z[..., None] * v, v
+        g["kinetic_stress"] = np.zeros(rho_z.shape + (3, 3))
+        g["granular_temperature"] = np.zeros_like(rho_z)
+        g["total_mass"] = rho_z.sum(axis=1) * D / 4 * lx * ly
+        gg = g.create_group("grid")
+        gg.attrs["method"] = "direct"
+        for a in ("x", "y", "z"):
+            gg.attrs["spacing_" + a] = D / 4
+        gg["x"], gg["y"], gg["z"] = x, y, z
+        gg["density"] = rho[..., :-1] if bad_shape else rho
+        gg["momentum"], gg["velocity"] = rho[..., None] * vel, vel
+        gg["kinetic_stress"] = np.zeros(rho.shape + (3, 3))
+        gg["granular_temperature"] = np.zeros_like(rho)
+
+
 class PlotCg(unittest.TestCase):
     def setUp(self):
         self._tmp = tempfile.TemporaryDirectory(prefix="tapdecay_cg_")
@@ -115,6 +157,28 @@ class PlotCg(unittest.TestCase):
         self.assertGreater(os.path.getsize(os.path.join(self.tmp, "c_continuum.png")), 10_000)
         co = plot_cg.read_continuum(path)
         self.assertEqual(co["bsr_density"].shape[1], co["z_edges"].size - 1)
+
+    def test_box_profiles_and_grid_slice(self):
+        path = os.path.join(self.tmp, "box.h5")
+        box_with_grid(path)
+        cg = plot_cg.read_coarse_grain(path)
+        self.assertEqual(cg["velocity"].shape, (6, 80, 3))
+        self.assertEqual(cg["_grid"]["density"].shape, (6, 16, 12, 80))
+        # The lower panel's V_z is the last component (1 m/s here, 0 for V_x and V_y).
+        self.assertTrue(np.all(plot_cg.vertical(cg, "velocity") == 1.0))
+        out = os.path.join(self.tmp, "box.png")
+        r = self.run_script(path, "-o", out, "--field", "velocity", "--slice-time", "0.02")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertGreater(os.path.getsize(out), 10_000)
+        dev = float(r.stdout.split("(N m) = ")[1].split()[0])
+        self.assertLess(dev, 1e-6)
+
+    def test_grid_of_the_wrong_shape_is_a_data_error(self):
+        path = os.path.join(self.tmp, "bad.h5")
+        box_with_grid(path, bad_shape=True)
+        with self.assertRaises(tdio.TdioError) as e:
+            plot_cg.read_coarse_grain(path)
+        self.assertIn("/coarse_grain/grid/density", str(e.exception))
 
     def test_missing_group_is_a_data_error(self):
         path = os.path.join(self.tmp, "b.h5")
