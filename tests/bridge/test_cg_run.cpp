@@ -3,39 +3,22 @@
 // velocity of /series, the particles' kinetic energy from /trajectories), consistency of the two
 // routes, and the failure modes (exit code 2, nothing half-written).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <random>
-#include <sstream>
 
+#include "run_folder.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/io/hdf5.hpp"
-
-#ifndef TAPDECAY_CLI
-#error "TAPDECAY_CLI must give the path of the tapdecay binary"
-#endif
 
 namespace tapdecay {
 namespace {
 
 namespace fs = std::filesystem;
 
-class CgRun : public ::testing::Test {
+class CgRun : public bridge_test::RunFolder {
  protected:
-  void SetUp() override {
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() / ("tapdecay_cg_test_" + std::to_string(rd()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
   core::Case make_case(const std::vector<std::string>& extra) const {
     std::vector<std::string> sets{
         "scene.n_particles=4",          "contact.restitution=0.9",
@@ -44,26 +27,6 @@ class CgRun : public ::testing::Test {
     sets.insert(sets.end(), extra.begin(), extra.end());
     return core::Case::from_string("", "cg", sets);
   }
-  fs::path run(const core::Case& c, const std::string& name) const {
-    app::RunOptions o;
-    o.file = dir_ / (name + ".h5");
-    app::run_case(c, o);
-    return o.file;
-  }
-  int cli(const std::string& args, std::string* err = nullptr) const {
-    const fs::path e = dir_ / "stderr.txt";
-    const std::string cmd = std::string("'") + TAPDECAY_CLI + "' " + args + " >/dev/null 2>'" +
-                            e.string() + "' </dev/null";
-    const int status = std::system(cmd.c_str());
-    if (err) {
-      std::ifstream in(e);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      *err = ss.str();
-    }
-    return status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-  fs::path dir_;
 };
 
 TEST_F(CgRun, RunFileHoldsConservingProfilesOnlyWhenAsked) {
