@@ -309,21 +309,23 @@ void write_fields(io::Location& g, const std::vector<Fields>& fields,
         [](const Fields& f) -> const std::vector<double>& { return f.granular_temperature; });
 }
 
-// Integrals of the fields with point (cell) volumes dv: mass, momentum ([nt] in 1D, else
-// [nt, D]) and the energy split, the conservation checks of docs/bridge.md.
-void write_integrals(io::Location& g, const std::vector<Fields>& fields,
-                     const std::vector<double>& dv, int dim) {
+// Integrals of the fields with point (cell) volumes dv(t, i) for snapshot t: mass, momentum
+// ([nt] in 1D, else [nt, D]) and the energy split, the conservation checks of docs/bridge.md.
+template <class Volume>
+void write_integrals(io::Location& g, const std::vector<Fields>& fields, Volume dv, int dim) {
   std::vector<double> mass, momentum, flow, thermal;
-  for (const Fields& f : fields) {
+  for (std::size_t t = 0; t < fields.size(); ++t) {
+    const Fields& f = fields[t];
     double m = 0, ef = 0, et = 0;
     std::vector<double> p(static_cast<std::size_t>(dim), 0.0);
     for (std::size_t i = 0; i < f.points; ++i) {
-      m += f.density[i] * dv[i];
+      const double v = dv(t, i);
+      m += f.density[i] * v;
       for (int a = 0; a < dim; ++a) {
         const std::size_t ia = i * dim + a;
-        p[a] += f.momentum[ia] * dv[i];
-        ef += 0.5 * f.density[i] * f.velocity[ia] * f.velocity[ia] * dv[i];
-        et += 0.5 * f.kinetic_stress[ia * dim + a] * dv[i];
+        p[a] += f.momentum[ia] * v;
+        ef += 0.5 * f.density[i] * f.velocity[ia] * f.velocity[ia] * v;
+        et += 0.5 * f.kinetic_stress[ia * dim + a] * v;
       }
     }
     mass.push_back(m), flow.push_back(ef), thermal.push_back(et);
@@ -373,7 +375,8 @@ void write_coarse_grain(io::Location& where, const CgSeries& s) {
   }
   g.write("z", centres);
   write_fields(g, s.fields, {centres.size()}, d);
-  write_integrals(g, s.fields, dv, d);
+  write_integrals(
+      g, s.fields, [&](std::size_t, std::size_t i) { return dv[i]; }, d);
   if (!st.grid) return;
   // The full grid: node coordinates per axis, fields [nt, nx, (ny,) nz, ...], and the node sums
   // (each node a cell of volume prod h_a).
@@ -395,7 +398,29 @@ void write_coarse_grain(io::Location& where, const CgSeries& s) {
     cell *= grid.spacing[a];
   }
   write_fields(gg, s.grid_fields, points, d);
-  write_integrals(gg, s.grid_fields, std::vector<double>(grid.size(), cell), d);
+  // With the mirror, the lowest node at or above the base z_b stands for the column from z_b to
+  // its upper cell face, z_k + h/2 - z_b high (docs/bridge.md): a base that is no cell face
+  // (during the tap) then costs no first-order quadrature error; at rest at z = 0 it is h.
+  const std::size_t nz = grid.count[d - 1];
+  const double hz = grid.spacing[d - 1], z0 = grid.origin[d - 1];
+  std::vector<double> bottom(s.time.size(), 1.0);  // per snapshot: lowest node's height / h
+  std::vector<std::size_t> lowest(s.time.size(), 0);
+  if (st.boundary == Boundary::mirror_base)
+    for (std::size_t t = 0; t < s.time.size(); ++t) {
+      const double above = std::ceil((s.base[t] - z0) / hz);
+      lowest[t] = static_cast<std::size_t>(std::clamp(above, 0.0, static_cast<double>(nz - 1)));
+      const double zk = z0 + static_cast<double>(lowest[t]) * hz;
+      bottom[t] = (zk + 0.5 * hz - s.base[t]) / hz;
+    }
+  gg.write("base_cell_height", [&] {
+    std::vector<double> h(bottom);
+    for (double& x : h) x *= hz;
+    return h;
+  }());
+  write_integrals(
+      gg, s.grid_fields,
+      [&](std::size_t t, std::size_t i) { return i % nz == lowest[t] ? cell * bottom[t] : cell; },
+      d);
 }
 
 CgRecorder::CgRecorder(const CgSettings& s, double mass, const core::Waveform& tap,

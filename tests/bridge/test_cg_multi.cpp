@@ -140,33 +140,47 @@ GridSums grid_sums(io::Group& gg, int dim) {
 }
 
 // Mass and momentum of the node sums against the particles'. With the base at rest at z = 0 (a
-// cell face, after the tap) what is left is the kernel's quadrature error on the nodes: `tol`.
-// While the base moves during the tap the mirror plane cuts a cell and the lowest nodes add a
-// first-order error (docs/bridge.md): those snapshots are held to 1e-2 only.
-void check_grid(io::Group& g, io::Group& gg, double mass, const Totals& tot, int dim, double tol) {
+// cell face, after the tap) what is left is the kernel's quadrature error on the nodes: `tol`;
+// there the stored total_mass is the same uniform node sum. While the base moves during the tap
+// the mirror plane cuts a cell: the uniform sums then carry a first-order error, which the stored
+// integrals remove by giving the lowest node the height from the base to its upper face
+// (docs/bridge.md); they are held to `moving_tol`.
+void check_grid(io::Group& g, io::Group& gg, double mass, const Totals& tot, int dim, double tol,
+                double moving_tol) {
   const GridSums s = grid_sums(gg, dim);
-  const auto base = g.read_reals("base");
+  const auto base = g.read_reals("base"), stored = gg.read_reals("total_mass");
+  const auto stored_p = gg.read_reals("total_momentum");
   ASSERT_EQ(s.mass.size(), tot.kinetic.size());
-  double worst_m[2] = {0, 0}, worst_p[2] = {0, 0};
+  ASSERT_EQ(stored.size(), s.mass.size());
+  double worst_m = 0, worst_p = 0, uniform_moving = 0, stored_m = 0, stored_pm = 0;
   int at_rest = 0;
   for (std::size_t t = 0; t < s.mass.size(); ++t) {
-    const int k = base[t] == 0.0 ? 0 : 1;
-    at_rest += 1 - k;
-    worst_m[k] = std::max(worst_m[k], std::abs(s.mass[t] - mass) / mass);
-    for (int a = 0; a < dim; ++a)
-      worst_p[k] = std::max(worst_p[k], std::abs(s.momentum[t][a] - tot.momentum[t][a]) /
-                                            (mass * std::sqrt(2 * tot.kinetic[t] / mass) + 1e-30));
+    const double pscale = mass * std::sqrt(2 * tot.kinetic[t] / mass) + 1e-30;
+    if (base[t] == 0.0) {
+      ++at_rest;
+      worst_m = std::max(worst_m, std::abs(s.mass[t] - mass) / mass);
+      for (int a = 0; a < dim; ++a)
+        worst_p = std::max(worst_p, std::abs(s.momentum[t][a] - tot.momentum[t][a]) / pscale);
+      EXPECT_NEAR(stored[t], s.mass[t], 1e-13 * mass) << t;
+    } else {
+      uniform_moving = std::max(uniform_moving, std::abs(s.mass[t] - mass) / mass);
+      stored_m = std::max(stored_m, std::abs(stored[t] - mass) / mass);
+      for (int a = 0; a < dim; ++a)
+        stored_pm =
+            std::max(stored_pm, std::abs(stored_p[t * dim + a] - tot.momentum[t][a]) / pscale);
+    }
   }
   std::printf(
       "  %dD grid (%s), %d snapshots with the base at z = 0: max relative error mass %.2e, "
-      "momentum %.2e (of M |v|_rms); the others: %.2e, %.2e\n",
-      dim, gg.attr_string("method").c_str(), at_rest, worst_m[0], worst_p[0], worst_m[1],
-      worst_p[1]);
+      "momentum %.2e (of M |v|_rms); base moving: uniform node sums %.2e, stored integrals "
+      "mass %.2e, momentum %.2e\n",
+      dim, gg.attr_string("method").c_str(), at_rest, worst_m, worst_p, uniform_moving, stored_m,
+      stored_pm);
   EXPECT_GE(at_rest, 5);
-  EXPECT_LT(worst_m[0], tol);
-  EXPECT_LT(worst_p[0], tol);
-  EXPECT_LT(worst_m[1], 1e-2);
-  EXPECT_LT(worst_p[1], 1e-2);
+  EXPECT_LT(worst_m, tol);
+  EXPECT_LT(worst_p, tol);
+  EXPECT_LT(stored_m, moving_tol);
+  EXPECT_LT(stored_pm, moving_tol);
 }
 
 TEST_F(CgMulti, Box3dRunStoresConservingProfilesAndGrid) {
@@ -186,7 +200,7 @@ TEST_F(CgMulti, Box3dRunStoresConservingProfilesAndGrid) {
   // Every sphere lies within the kernel's reach (3w = 1.5 d) of a side wall here, so without the
   // wall images the node sums would miss a good fraction of the mass. With them, what is left is
   // the midpoint rule's error for the truncated Gaussian at h = w/2 (docs/bridge.md).
-  check_grid(g, gg, mass, tot, 3, 2e-3);
+  check_grid(g, gg, mass, tot, 3, 2e-3, 2e-3);
 }
 
 TEST_F(CgMulti, Slot2dIsTwoDimensionalInXZ) {
@@ -210,7 +224,7 @@ TEST_F(CgMulti, Slot2dIsTwoDimensionalInXZ) {
   io::Group gg = g.open_group("grid");
   EXPECT_FALSE(gg.has("y"));
   // Lucy's kernel is C^2 at its cutoff: the node sums are far closer than the Gaussian's.
-  check_grid(g, gg, mass, tot, 2, 2e-5);
+  check_grid(g, gg, mass, tot, 2, 2e-5, 1e-3);
 }
 
 TEST_F(CgMulti, CommandMakesGridsAndTheFftStaysWithinItsBound) {
