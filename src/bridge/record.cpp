@@ -57,8 +57,10 @@ std::vector<std::string> grid_problems(const CgSettings& s) {
   if (c > narrow)
     p.push_back("coarse_grain.width_over_d: the kernel's support radius " + std::to_string(c) +
                 " m exceeds the box width " + std::to_string(narrow) +
-                " m; a full grid needs it inside the box (allowed: cutoff <= the narrowest "
-                "lateral width; the Gaussian's cutoff is 3 w, Lucy's 3.3-3.5 w)");
+                " m; a full grid needs it inside the box (allowed: w <= " +
+                std::to_string(s.width * narrow / c) +
+                " m, the narrowest lateral width over the cutoff's c/w: 3 for the Gaussian, "
+                "3.3-3.5 for Lucy)");
   if (s.grid_spacing > s.width_x)
     p.push_back("coarse_grain.grid_spacing_over_d must not exceed scene.width_x_over_d");
   return p;
