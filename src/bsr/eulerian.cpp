@@ -303,6 +303,35 @@ NodeEnergies EulerianColumn<K>::energies(const GridFrame& frame, std::span<const
 }
 
 template <class K>
+double EulerianColumn<K>::power(const GridFrame& frame, std::span<const double> y) const {
+  if (grid_.base == BaseTreatment::mirror) return std::nan("");
+  velocities(y);
+  constexpr bool density = K::kind == KernelKind::density;
+  if constexpr (density) smooth(y);
+  double p = 0.0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double mk = y[2 * k] * dz_;
+    // The base (lab velocities u = u' + V, v_b = V + wall_velocity), its means over the cell's
+    // packed material as in rhs().
+    const double w = u_[k] - frame.wall_velocity;
+    const double cons = wall_average(frame.wall, y, k, 0.0).theta;
+    const double visc = wall_average(frame.wall, y, k, w).theta - cons;
+    p += phi_[k] * mk *
+         ((u_[k] + frame.velocity) * visc + (frame.velocity + frame.wall_velocity) * cons);
+    for (std::size_t j = 1; j <= reach_ && k + j < n_; ++j) {
+      const std::size_t l = k + j;
+      const double weight = phi_[k] * phi_[l];
+      if (weight == 0.0) continue;
+      const double s = -static_cast<double>(j) * dz_, du = u_[k] - u_[l];
+      const double th = density ? kernel_.theta_viscous(s, du, rho_bar_[k], rho_bar_[l])
+                                : kernel_.theta_viscous(s, du, 0.0, 0.0);
+      p += weight * mk * y[2 * l] * dz_ * du * th;
+    }
+  }
+  return p;
+}
+
+template <class K>
 double EulerianColumn<K>::total_mass(std::span<const double> y) const {
   double m = 0.0;
   for (std::size_t k = 0; k < n_; ++k) m += y[2 * k];

@@ -272,8 +272,8 @@ class EulerianModel {
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   // Mass leaves only through the grid's top; the fraction that has.
   double mass_lost(std::span<const double> y) const { return 1.0 - col_.total_mass(y) / mass_; }
-  // The Eq. 17 budget is not split into conservative and dissipative parts on the grid yet.
-  double power(BaseMotion, std::span<const double>) const { return std::nan(""); }
+  // Eq. 17's non-conservative power; what E(t) does beyond it is the fluxes' numerical dissipation.
+  double power(BaseMotion b, std::span<const double> y) const { return col_.power(frame(b), y); }
   double grid_top() const { return col_.height(); }
   // Cell densities, kg/m, and (vacuum-safe) velocities, m/s.
   std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }

@@ -31,8 +31,8 @@ struct RunRecord {
   double theory_tau_r = 0, theory_tau_r_printed = 0, theory_tau_r_launch = 0;
   // The continuum engine only: relaxed column height and CVODE's counters for the tap.
   double relaxed_height = 0;
-  // Eq. 17: max |E(t) - E(0) - W(t)| / E0 along the tap (NaN where not computed: Eulerian), and
-  // the largest fraction of the mass that left an Eulerian grid.
+  // Eq. 17: max |E(t) - E(0) - W(t)| / E0 along the tap (NaN where not computed: Eulerian grid with
+  // the mirror base), and the largest fraction of the mass that left an Eulerian grid.
   double energy_budget_residual = std::numeric_limits<double>::quiet_NaN();
   double mass_lost = 0;
   std::int64_t cvode_steps = 0, cvode_rhs_evals = 0, cvode_jac_evals = 0, cvode_nonlinear_iters = 0,

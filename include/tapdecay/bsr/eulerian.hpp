@@ -170,6 +170,12 @@ class EulerianColumn {
   // 1/2 sum_kl rho_k rho_l dz^2 phi(z_k - z_l), k = l included: the quadrature of the continuum
   // double integral; density kernels: sum rho_k dz e(rho_bar_k)) and base (sum rho_k dz phi_w), J.
   NodeEnergies energies(const GridFrame& frame, std::span<const double> y) const;
+  // The power of the non-conservative forces, W (the right-hand side of Eq. 17 in the lab): the
+  // kernel's viscous part, the base's dashpot, and the work of the base's spring on the moving base
+  // (as LagrangianColumn::power). E(t) - E(0) - its integral is what the discretisation does
+  // beyond Eq. 17 (the upwind fluxes, the base's packed-material means; docs/bsr.md measures it).
+  // NaN with the mirror base.
+  double power(const GridFrame& frame, std::span<const double> y) const;
 
   double total_mass(std::span<const double> y) const;      // sum rho_k dz, kg
   double momentum(std::span<const double> y) const;        // sum q_k dz, kg m/s

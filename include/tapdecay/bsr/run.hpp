@@ -75,8 +75,9 @@ struct BsrResult {
   double relaxed_height = 0;  // top node - bottom node + d/nodes_per_particle, m
   double rest_energy = 0;     // J
   double final_time = 0;
-  // Eq. 17 budget along the tap (Lagrangian): the work of the non-conservative forces W(t) =
-  // integral of P dt and max_t |E(t) - E(0) - W(t)| / E0; NaN where not computed (Eulerian).
+  // Eq. 17 budget along the tap: the work of the non-conservative forces W(t) =
+  // integral of P dt and max_t |E(t) - E(0) - W(t)| / E0; NaN where not computed (the mirror
+  // base on the Eulerian grid). On the Eulerian grid it does not close (docs/bsr.md).
   double dissipated_work = std::numeric_limits<double>::quiet_NaN();
   double energy_budget_residual = std::numeric_limits<double>::quiet_NaN();
   double mass_lost = 0;  // Eulerian: largest fraction of the mass that left the grid
