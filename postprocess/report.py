@@ -13,9 +13,10 @@ kernel calibration (when their outputs are present); a verdict per claim.
 
 Defaults: RUNS/fig2a/results.h5 and RUNS/fig2b/results.h5 (DEM), RUNS/bsr_beta/results.h5 (BSR),
 every RUNS/*/results.h5 whose case has scene.type slot2d or box3d (eps^D), RUNS/calibration and
-RUNS/compare. ``--run missing`` runs what is absent and has a case file (cases/fig2a.toml,
-cases/fig2b.toml, cases/bsr_beta.toml, compare.py case / calibrate.py on
-cases/bridge_compare.toml); ``--run all`` reruns them. Without --run nothing is run (seconds).
+RUNS/compare. ``--run missing`` runs what is absent and has a case file (the sweeps in SWEEPS:
+cases/fig2a, fig2b, bsr_beta, bsr_calibrated, epsd_slot2d, epsd_box3d, fig6_L5 ... fig6_L40; then
+compare.py case and calibrate.py on cases/bridge_compare.toml); ``--run all`` reruns them (about
+2 hours on 2 cores). Without --run nothing is run (seconds).
 """
 
 import argparse
@@ -387,10 +388,17 @@ def tapdecay_sweep(exe, case, runs_dir, force):
     subprocess.run(cmd, check=True)
 
 
+SWEEPS = ("fig2a", "fig2b", "bsr_beta", "bsr_calibrated", "epsd_slot2d", "epsd_box3d",
+          "fig6_L5", "fig6_L10", "fig6_L20", "fig6_L40")
+
+
 def run_missing(args):
     exe = compare.find_tapdecay(args.tapdecay)
     force = args.run == "all"
-    for name in ("fig2a", "fig2b", "bsr_beta", "bsr_calibrated"):
+    # Every sweep the report reads: the 1D DEM sets (#2), the continuum's (#3), and the slot2d and
+    # box3d beds of the eps^D fit and the Fig. 6 collapse (#4; fig6_L20 and fig6_L40 take ~40 and
+    # ~20 CPU-minutes).
+    for name in SWEEPS:
         case = os.path.join(ROOT, "cases", f"{name}.toml")
         res = os.path.join(args.runs_dir, name, "results.h5")
         if os.path.exists(res) and not force:
