@@ -525,16 +525,22 @@ TEST(BsrEulerian, AgreesWithTheLagrangianDiscretisationOnARelaxedColumn) {
   }
 }
 
+// The tapped column of the protocol tests: density_aware, N = 3 (the tap: HalfSine(30 Hz, d)).
+BsrSettings tapped_column(Discretisation d, int per_d, double max_time) {
+  BsrSettings s;
+  s.kernel = "density_aware";
+  s.discretisation = d;
+  s.n_particles = 3;
+  s.nodes_per_particle = per_d;  // nodes, or cells, per particle length
+  s.max_time = max_time;
+  return s;
+}
+
 // The tap protocol on the Eulerian grid (bsr.discretisation = "eulerian"): a column of N d
 // relaxes to N d (the equilibrium fill), mass stays N m, and E(t) is finite at every sample.
 TEST(BsrEulerian, TapProtocolRelaxesAndConservesMass) {
   const Material m = steel(0.9);
-  BsrSettings s;
-  s.kernel = "density_aware";
-  s.discretisation = Discretisation::eulerian;
-  s.n_particles = 3;
-  s.nodes_per_particle = 4;  // cells per particle length
-  s.max_time = 0.02;
+  BsrSettings s = tapped_column(Discretisation::eulerian, 4, 0.02);
   s.sample_interval = 1e-4;
   const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
   std::printf(
@@ -556,13 +562,8 @@ TEST(BsrEulerian, TapProtocolRelaxesAndConservesMass) {
 TEST(BsrEulerian, AgreesWithTheLagrangianGridOnATapWithTheMirrorBase) {
   const Material m = steel(0.9);
   auto energy = [&](Discretisation d) {
-    BsrSettings s;
-    s.kernel = "density_aware";
-    s.discretisation = d;
+    BsrSettings s = tapped_column(d, 8, 0.021);
     s.base = BaseTreatment::mirror;
-    s.n_particles = 3;
-    s.nodes_per_particle = 8;
-    s.max_time = 0.021;
     s.sample_interval = 1e-4;
     return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
   };
@@ -594,14 +595,9 @@ TEST(BsrEulerian, AgreesWithTheLagrangianGridOnATapWithTheMirrorBase) {
 TEST(BsrEulerian, RestTimeApproachesTheLagrangianOneWithTheMirrorBase) {
   const Material m = steel(0.9);
   auto run = [&](Discretisation d) {
-    BsrSettings s;
-    s.kernel = "density_aware";
-    s.discretisation = d;
+    BsrSettings s = tapped_column(d, 8, 2.0);
     s.base = BaseTreatment::mirror;
     s.rest_reference = RestReference::settled;
-    s.n_particles = 3;
-    s.nodes_per_particle = 8;
-    s.max_time = 2.0;
     s.sample_interval = 0.0;
     return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
   };
@@ -623,12 +619,7 @@ TEST(BsrEulerian, RestTimeApproachesTheLagrangianOneWithTheMirrorBase) {
 // N = 3, eps = 0.9, A = d, 4 cells per d; with the grid moving with the base 1.02 v_peak, 1.22 E0.
 TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
   const Material m = steel(0.9);
-  BsrSettings s;
-  s.kernel = "density_aware";
-  s.discretisation = Discretisation::eulerian;
-  s.n_particles = 3;
-  s.nodes_per_particle = 4;
-  s.max_time = 0.05;
+  BsrSettings s = tapped_column(Discretisation::eulerian, 4, 0.05);
   const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, m.diameter));
   std::printf("[ measured ] eulerian wall-kernel base: launch %.3f v_peak, E_max %.3f E0\n",
               r.launch_velocity / r.v_peak, r.e_max / r.e0);
@@ -646,12 +637,7 @@ TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
 TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
   const Material m = steel(0.9);
   auto run = [&](Discretisation d, int per_d) {
-    BsrSettings s;
-    s.kernel = "density_aware";
-    s.discretisation = d;
-    s.n_particles = 3;
-    s.nodes_per_particle = per_d;
-    s.max_time = 1.0;
+    BsrSettings s = tapped_column(d, per_d, 1.0);
     s.sample_interval = 0.0;
     return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
   };
@@ -674,12 +660,7 @@ TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
 TEST(BsrEulerian, TheFlightFrameKeepsTheFlyingColumnIntact) {
   const Material m = steel(0.9);
   auto run = [&](bool follow) {
-    BsrSettings s;
-    s.kernel = "density_aware";
-    s.discretisation = Discretisation::eulerian;
-    s.n_particles = 3;
-    s.nodes_per_particle = 4;
-    s.max_time = 0.16;
+    BsrSettings s = tapped_column(Discretisation::eulerian, 4, 0.16);
     s.sample_interval = 1e-3;
     s.profiles = true;
     s.follow_flight = follow;
