@@ -305,6 +305,24 @@ def eps_d_section(paths):
                          f"({z:+.1f} sigma)")
             verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", v,
                              f"D = {fit['D']:.3f} +- {fit['D_err']:.3f}, `{p}`"))
+            # The same with the bed's measured launch speed v0 in gamma and in alpha's prefactor
+            # (Eq. 15 with v0, as section 2's "gamma at launch"): the beds leave at ~1.9 v_peak,
+            # which the v_peak fit above can only absorb into eps^D.
+            v0 = np.asarray(pts.get("launch_velocity_mean", np.full_like(tau, np.nan)),
+                            dtype=float)[ok]
+            if np.all(np.isfinite(v0) & (v0 > 0)):
+                fl = fit_dimension(np.asarray(pts["restitution"], dtype=float)[ok], v0,
+                                   float(np.asarray(pts["threshold"], dtype=float)[0]),
+                                   np.asarray(pts["n_particles"], dtype=float)[ok] / nc[ok],
+                                   tau[ok], np.hypot(np.nan_to_num(sem[ok]), 1e-3 * tau[ok]))
+                vl, zl = verdict(fl["D"], fl["D_err"], D0)
+                vpk = np.asarray(pts["v_peak"], dtype=float)[ok]
+                lines.append(f"  - with the measured launch speed (v0/v_peak = "
+                             f"{np.min(v0 / vpk):.2f}-{np.max(v0 / vpk):.2f}): D = {fl['D']:.3f} "
+                             f"+- {fl['D_err']:.3f} (reduced chi^2 {fl['reduced_chi2']:.3g}); "
+                             f"collapse spread {fl['spread']:.3f}: **{vl}** ({zl:+.1f} sigma)")
+                verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind}, launch-speed theory)", vl,
+                                 f"D = {fl['D']:.3f} +- {fl['D_err']:.3f}, `{p}`"))
     lines.append("")
     return lines, verdicts
 
