@@ -28,3 +28,10 @@ add_test(NAME postprocess.fig6
   COMMAND /usr/bin/python3 -m unittest -v test_fig6
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(postprocess.fig6 PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
+
+# Figs. 7-8: f(mu), the fit of k1 and k2 recovered from synthetic data, the collapse metrics, and
+# the script on a synthetic friction sweep (issue #4 item 6).
+add_test(NAME postprocess.fig7
+  COMMAND /usr/bin/python3 -m unittest -v test_fig7
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(postprocess.fig7 PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
