@@ -7,7 +7,7 @@ fitted relation, (tau_r - gamma)/alpha(eps~^D) against N_L, before and after the
 
     plot_fig7.py runs/fig7/results.h5 -o docs/figures/fig7_box3d.png
                  [--fig8 docs/figures/fig8_box3d.png] [--csv PREFIX] [--dimension 3]
-                 [--primary "k1, k2, gamma, c free"] [--note TEXT]
+                 [--primary "k1, k2, c, gamma per mu"] [--note TEXT]
 
 Per run (the /runs table): runs not at rest and runs with tau_r shorter than the tap (1/(2f), the
 settle-timing artefact of docs/model.md) are left out and listed; a point (mu, N) is the mean over
@@ -16,14 +16,17 @@ the other points), floored at 1e-3 tau_r.
 
 The model, for every point: tau_r = c alpha((eps f(mu))^D) / N_L + gamma, alpha of Eq. 15 with the
 self-consistent n_r (postprocess/report.py theory_alpha: launch at v_peak), N_L = N d^2/(L1 L2).
-Three weighted nonlinear least-squares fits over all (mu, N_L) points (scipy least_squares; errors
-from the Jacobian's covariance scaled by max(1, reduced chi^2)):
+Four weighted nonlinear least-squares fits over all (mu, N_L) points (scipy least_squares, a few
+starts; errors from the Jacobian's covariance scaled by max(1, reduced chi^2)):
   "k1, k2"                 c = 1, gamma = 2 v_peak/g: the paper's model as stated;
   "k1, k2, gamma free"     c = 1 (as plot_fig9.py: our random packings' rest time has a large
                            N-independent part, docs/model.md);
-  "k1, k2, gamma, c free"  also the scale c of alpha (our beds leave at 1.6-1.8 v_peak, and alpha
-                           at mu = 0 is not Eq. 15's: docs/performance.md, Fig. 6).
-The primary fit (--primary, default the last) draws the theory lines and rescales Fig. 8.
+  "k1, k2, gamma, c free"  also the scale c of alpha (our beds leave at 1.6-1.9 v_peak, and alpha
+                           at mu = 0 is not Eq. 15's: docs/performance.md, Fig. 6);
+  "k1, k2, c, gamma per mu" c free and one gamma per mu (the N-independent settling part of tau_r
+                           may depend on mu): the six alpha_mu are then described by k1, k2, c.
+The primary fit (--primary, default the last, the least constrained) draws the theory lines and
+rescales Fig. 8.
 
 Collapse: y = (tau_r - gamma)/(c alpha(eps~^D)) with the primary fit's gamma and c; after the
 correction eps~ = eps f(mu; k1, k2), before it eps~ = eps (f = 1, friction ignored). The collapse
@@ -55,7 +58,7 @@ import tdio  # noqa: E402
 from report import theory_alpha, G  # noqa: E402
 
 PAPER_K1, PAPER_K2 = 1.0 / 3.0, 1.0 / 20.0
-FITS = ("k1, k2", "k1, k2, gamma free", "k1, k2, gamma, c free")
+FITS = ("k1, k2", "k1, k2, gamma free", "k1, k2, gamma, c free", "k1, k2, c, gamma per mu")
 # search bounds of the fits: k1, k2, gamma [s], c
 LO = {"k1": 0.02, "k2": 0.0, "gamma": 0.0, "c": 1e-3}
 HI = {"k1": 5.0, "k2": 0.999, "gamma": 100.0, "c": 100.0}
@@ -81,13 +84,22 @@ def fit_friction(pts, kind, D=3.0):
     from scipy.optimize import least_squares
     col = {k: np.array([q[k] for q in pts], dtype=float)
            for k in ("mu", "N_L", "eps", "v_peak", "threshold", "tau", "sigma")}
-    names = ["k1", "k2"] + (["gamma"] if kind != FITS[0] else []) + (["c"] if kind == FITS[2]
-                                                                      else [])
+    mus = sorted(set(col["mu"].tolist()))
+    imu = np.array([mus.index(m) for m in col["mu"]])
+    if kind == FITS[3]:
+        names = ["k1", "k2", "c"] + [f"gamma[mu={m:g}]" for m in mus]
+    else:
+        names = ["k1", "k2"] + (["gamma"] if kind != FITS[0] else []) + (["c"] if kind == FITS[2]
+                                                                          else [])
     gamma0 = 2.0 * col["v_peak"] / G
 
     def unpack(p):
         v = dict(zip(names, p))
-        return v["k1"], v["k2"], v.get("gamma", gamma0), v.get("c", 1.0)
+        if kind == FITS[3]:
+            g = np.asarray(p[3:], dtype=float)[imu]
+        else:
+            g = v.get("gamma", gamma0)
+        return v["k1"], v["k2"], g, v.get("c", 1.0)
 
     def pred(p):
         k1, k2, gamma, c = unpack(p)
@@ -97,15 +109,16 @@ def fit_friction(pts, kind, D=3.0):
     def resid(p):
         return (col["tau"] - pred(p)) / col["sigma"]
 
-    lo = [LO[n] for n in names]
-    hi = [HI[n] for n in names]
+    base = [n.split("[")[0] for n in names]
+    lo = [LO[n] for n in base]
+    hi = [HI[n] for n in base]
     start = {"k1": PAPER_K1, "k2": 0.1, "gamma": float(np.clip(col["tau"].min() * 0.8, 0.0, 99.0)),
              "c": 1.0}
     best = None
     # a few starts: k1 and k2 trade off where mu^k1 spans a short range
     for k1s in (PAPER_K1, 0.1, 1.0):
         for k2s in (PAPER_K2, 0.3):
-            p0 = [start[n] for n in names]
+            p0 = [start[n] for n in base]
             p0[0], p0[1] = k1s, k2s
             r = least_squares(resid, p0, bounds=(lo, hi), x_scale="jac", max_nfev=20000)
             if best is None or r.cost < best.cost:
@@ -123,14 +136,27 @@ def fit_friction(pts, kind, D=3.0):
                 if math.isclose(x, a, rel_tol=1e-6, abs_tol=1e-9) or
                 math.isclose(x, b, rel_tol=1e-6, abs_tol=1e-9)]
     k1, k2, gamma, c = unpack(r.x)
-    out = {"kind": kind, "k1": k1, "k2": k2, "gamma": float(np.mean(gamma)) if kind == FITS[0]
-           else gamma, "c": c, "reduced_chi2": red, "n_points": len(pts),
+    if kind == FITS[3]:
+        gamma = {m: float(x) for m, x in zip(mus, r.x[3:])}
+        gamma_err = {m: float(e) for m, e in zip(mus, err[3:])}
+    else:
+        gamma = float(np.mean(gamma))
+    out = {"kind": kind, "k1": k1, "k2": k2, "gamma": gamma, "c": c, "reduced_chi2": red,
+           "n_points": len(pts),
            "n_params": len(names), "at_bound": at_bound, "pred": pred(r.x),
            "corr_k1_k2": float(cov[0, 1] / (err[0] * err[1])) if np.all(np.isfinite(err[:2]))
            and err[0] > 0 and err[1] > 0 else float("nan")}
     for n in ("k1", "k2", "gamma", "c"):
         out[n + "_err"] = float(err[names.index(n)]) if n in names else float("nan")
+    if kind == FITS[3]:
+        out["gamma_err"] = gamma_err
     return out
+
+
+def gamma_of(fit, mu):
+    """The fit's gamma at mu (one value, or one per mu)."""
+    g = fit["gamma"]
+    return float(g[mu]) if isinstance(g, dict) else float(g)
 
 
 def rescaled(pts, fit, D=3.0, corrected=True):
@@ -139,7 +165,7 @@ def rescaled(pts, fit, D=3.0, corrected=True):
     for q in pts:
         f = friction_factor(q["mu"], fit["k1"], fit["k2"]) if corrected else 1.0
         a = fit["c"] * float(theory_alpha((q["eps"] * f) ** D, q["v_peak"], q["threshold"]))
-        g = fit["gamma"] if np.isscalar(fit["gamma"]) else float(np.mean(fit["gamma"]))
+        g = gamma_of(fit, q["mu"])
         y.append((q["tau"] - g) / a)
         ye.append(q["sigma"] / a)
     return np.array(y), np.array(ye)
@@ -167,9 +193,9 @@ def per_mu_factor(pts, fit, D=3.0):
     """Per mu: alpha_mu from tau - gamma = alpha_mu/N_L (weighted linear least squares, gamma of
     the fit), and the f in (0, 1] with c alpha((eps f)^D) = alpha_mu (nan where none)."""
     from scipy.optimize import brentq
-    g = fit["gamma"]
     out = []
     for mu in sorted(set(q["mu"] for q in pts)):
+        g = gamma_of(fit, mu)
         s = [q for q in pts if q["mu"] == mu]
         x = np.array([1.0 / q["N_L"] for q in s])
         w = np.array([1.0 / q["sigma"] ** 2 for q in s])
@@ -246,10 +272,22 @@ def assign_sigma(pts):
     return pooled
 
 
+def gamma_text(r):
+    """gamma of a fit for a figure title."""
+    if isinstance(r["gamma"], dict):
+        return "$\\gamma$ per $\\mu$ " + ", ".join(f"{r['gamma'][m]:.3g}"
+                                                 for m in sorted(r["gamma"])) + " s"
+    return (f"$\\gamma$ = {r['gamma']:.3g} s"
+            + ("" if np.isfinite(r["gamma_err"]) else " (2 v_peak/g)"))
+
+
 def fmt_fit(r):
     s = (f"k1 = {r['k1']:.4g} +- {r['k1_err']:.2g}, k2 = {r['k2']:.4g} +- {r['k2_err']:.2g} "
          f"(corr {r['corr_k1_k2']:+.2f})")
-    if np.isfinite(r["gamma_err"]):
+    if isinstance(r["gamma"], dict):
+        s += ", gamma per mu = " + ", ".join(f"{r['gamma'][m]:.4g} +- {r['gamma_err'][m]:.2g}"
+                                             for m in sorted(r["gamma"])) + " s"
+    elif np.isfinite(r["gamma_err"]):
         s += f", gamma = {r['gamma']:.4g} +- {r['gamma_err']:.2g} s"
     else:
         s += f", gamma = 2 v_peak/g = {r['gamma']:.4g} s"
@@ -269,7 +307,7 @@ def main(argv=None):
     ap.add_argument("--fig8", default=None, help="Fig. 8 output (default: fig8 beside -o)")
     ap.add_argument("--csv", default=None, help="prefix of the CSV files (default: beside -o)")
     ap.add_argument("--dimension", type=float, default=3.0)
-    ap.add_argument("--primary", default=FITS[2], choices=FITS)
+    ap.add_argument("--primary", default=FITS[3], choices=FITS)
     ap.add_argument("--note", default="", help="text added to the titles (the scale)")
     a = ap.parse_args(argv)
     D = a.dimension
@@ -308,7 +346,7 @@ def main(argv=None):
     fmu = per_mu_factor(pts, P, D)
     for r in fmu:
         print(f"mu = {r['mu']:g}: alpha_mu = {r['alpha']:.4g} +- {r['alpha_err']:.2g} s (gamma "
-              f"= {P['gamma']:.4g} s), f from alpha_mu = {r['f']:.4f} [{r['f_lo']:.4f}, "
+              f"= {gamma_of(P, r['mu']):.4g} s), f from alpha_mu = {r['f']:.4f} [{r['f_lo']:.4f}, "
               f"{r['f_hi']:.4f}], fitted f = {float(friction_factor(r['mu'], P['k1'], P['k2'])):.4f}"
               f", paper's f = {float(friction_factor(r['mu'], PAPER_K1, PAPER_K2)):.4f}")
 
@@ -327,13 +365,12 @@ def main(argv=None):
                     fmt=marks[k % len(marks)], color=c, mfc="none", capsize=2,
                     label=f"$\\mu$ = {mu:g}")
         ax.plot(x, model(mu, x, q0["eps"], q0["v_peak"], q0["threshold"], P["k1"], P["k2"],
-                         P["gamma"], P["c"], D), "--", color=c, lw=0.9)
+                         gamma_of(P, mu), P["c"], D), "--", color=c, lw=0.9)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("$N_L = N d^2/(L_1 L_2)$")
     ax.set_ylabel(r"$\tau_r$ (s)")
-    g_txt = (f"$\\gamma$ = {P['gamma']:.3g} s" + ("" if np.isfinite(P["gamma_err"])
-                                                  else " (2 v_peak/g)"))
+    g_txt = gamma_text(P)
     ax.set_title(f"box3d {L:g} d x {Ly:g} d, $\\varepsilon$ = {q0['eps']:g}; dashed: Eq. 21 with "
                  f"$\\tilde\\varepsilon = \\varepsilon f(\\mu)$, D = {D:g} ({a.primary})\n"
                  f"$k_1$ = {P['k1']:.3g} $\\pm$ {P['k1_err']:.2g}, $k_2$ = {P['k2']:.3g} $\\pm$ "
@@ -391,7 +428,8 @@ def main(argv=None):
     ax.set_xscale("log")
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$f(\mu)$")
-    ax.set_title(f"f($\\mu$) ({a.primary}); $\\gamma$ = {P['gamma']:.3g} s", fontsize=7)
+    ax.set_title(f"f($\\mu$) from per-$\\mu$ $\\alpha_\\mu$ ({a.primary}); {gamma_text(P)}",
+                 fontsize=7)
     ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(out8, dpi=130)
@@ -415,9 +453,14 @@ def main(argv=None):
         w.writerow(["fit", "k1", "k1_err", "k2", "k2_err", "corr_k1_k2", "gamma_s", "gamma_err",
                     "c", "c_err", "reduced_chi2", "n_points", "at_bound", "primary"])
         for k, r in fits.items():
+            if isinstance(r["gamma"], dict):
+                g = ";".join(f"{r['gamma'][m]:.6g}" for m in sorted(r["gamma"]))
+                ge = ";".join(f"{r['gamma_err'][m]:.4g}" for m in sorted(r["gamma"]))
+            else:
+                g, ge = f"{r['gamma']:.6g}", f"{r['gamma_err']:.4g}"
             w.writerow([k] + [f"{r[n]:.6g}" for n in ("k1", "k1_err", "k2", "k2_err",
-                                                       "corr_k1_k2", "gamma", "gamma_err", "c",
-                                                       "c_err", "reduced_chi2")]
+                                                       "corr_k1_k2")]
+                       + [g, ge] + [f"{r[n]:.6g}" for n in ("c", "c_err", "reduced_chi2")]
                        + [r["n_points"], ";".join(r["at_bound"]), k == a.primary])
         w.writerow([])
         w.writerow(["collapse", "rms_y_minus_1_over_NL", "mean_rel_spread_across_mu"])

@@ -59,6 +59,23 @@ class Fit(unittest.TestCase):
         self.assertAlmostEqual(r["c"], C, delta=1e-3 * C)
         self.assertFalse(r["at_bound"])
 
+    def test_recovers_k1_k2_c_and_gamma_per_mu(self):
+        gam = {mu: GAMMA + 0.5 * i for i, mu in enumerate(MUS)}
+        pts = []
+        for mu in MUS:
+            pts += [dict(q, tau=float(plot_fig7.model(mu, q["N_L"], EPS, V_PEAK, THR, K1, K2,
+                                                      gam[mu], C)))
+                    for q in synthetic_points() if q["mu"] == mu]
+        for q in pts:
+            q["sigma"] = 1e-3 * q["tau"]
+        r = plot_fig7.fit_friction(pts, plot_fig7.FITS[3])
+        self.assertAlmostEqual(r["k1"], K1, delta=1e-3 * K1)
+        self.assertAlmostEqual(r["k2"], K2, delta=1e-3 * K2)
+        self.assertAlmostEqual(r["c"], C, delta=1e-3 * C)
+        for mu in MUS:
+            self.assertAlmostEqual(r["gamma"][mu], gam[mu], delta=1e-3 * gam[mu])
+            self.assertAlmostEqual(plot_fig7.gamma_of(r, mu), gam[mu], delta=1e-3 * gam[mu])
+
     def test_recovers_the_papers_values_with_gamma_fixed(self):
         gamma0 = 2.0 * V_PEAK / plot_fig7.G
         pts = synthetic_points(1 / 3, 1 / 20, gamma0, 1.0)
@@ -147,8 +164,8 @@ class Script(unittest.TestCase):
             with open(os.path.join(d, "fig7_x_fits.csv")) as fh:
                 rows = list(csv.reader(fh))
             head = rows[0]
-            fits = {r[0]: dict(zip(head, r)) for r in rows[1:4]}
-            p = fits[plot_fig7.FITS[2]]
+            fits = {r[0]: dict(zip(head, r)) for r in rows[1:5]}
+            p = fits[plot_fig7.FITS[3]]
             self.assertEqual(p["primary"], "True")
             self.assertAlmostEqual(float(p["k1"]), K1, delta=0.05 * K1)
             self.assertAlmostEqual(float(p["k2"]), K2, delta=0.05 * K2)
