@@ -7,12 +7,14 @@ fitted relation, (tau_r - gamma)/alpha(eps~^D) against N_L, before and after the
 
     plot_fig7.py runs/fig7/results.h5 -o docs/figures/fig7_box3d.png
                  [--fig8 docs/figures/fig8_box3d.png] [--csv PREFIX] [--dimension 3]
-                 [--primary "k1, k2, c, gamma per mu"] [--note TEXT]
+                 [--primary "k1, k2, c, gamma per mu"] [--sigma sem|pooled] [--note TEXT]
 
 Per run (the /runs table): runs not at rest and runs with tau_r shorter than the tap (1/(2f), the
 settle-timing artefact of docs/model.md) are left out and listed; a point (mu, N) is the mean over
 its remaining members, its error the standard error (one member left: the pooled relative error of
-the other points), floored at 1e-3 tau_r.
+the other points), floored at 1e-3 tau_r; with --sigma pooled every point's error is the pooled
+relative standard error times its tau_r (with two members a point's own standard error is itself
+uncertain by ~100 %, and weights from it are noisy).
 
 The model, for every point: tau_r = c alpha((eps f(mu))^D) / N_L + gamma, alpha of Eq. 15 with the
 self-consistent n_r (postprocess/report.py theory_alpha: launch at v_peak), N_L = N d^2/(L1 L2).
@@ -263,13 +265,27 @@ def load(path):
     return out, dropped
 
 
-def assign_sigma(pts):
+def assign_sigma(pts, mode="sem"):
+    """Each point's sigma: its standard error ("sem"; the pooled relative one where it has one
+    member), or the pooled relative standard error times tau for every point ("pooled": with two
+    members a point's own standard error is itself uncertain by ~100 %); floored at 1e-3 tau."""
     rel = [q["sem"] / q["tau"] for q in pts if np.isfinite(q["sem"]) and q["sem"] > 0]
     pooled = float(np.sqrt(np.mean(np.square(rel)))) if rel else 0.02
     for q in pts:
-        s = q["sem"] if np.isfinite(q["sem"]) and q["sem"] > 0 else pooled * q["tau"]
+        own = np.isfinite(q["sem"]) and q["sem"] > 0 and mode == "sem"
+        s = q["sem"] if own else pooled * q["tau"]
         q["sigma"] = max(s, 1e-3 * q["tau"])
     return pooled
+
+
+def nl_ticks(ax, nl):
+    """The N_L values as plain tick labels on a log axis."""
+    from matplotlib.ticker import NullFormatter, NullLocator
+    v = sorted(set(float(x) for x in nl))
+    ax.set_xticks(v)
+    ax.set_xticklabels([f"{x:g}" for x in v])
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def gamma_text(r):
@@ -308,6 +324,9 @@ def main(argv=None):
     ap.add_argument("--csv", default=None, help="prefix of the CSV files (default: beside -o)")
     ap.add_argument("--dimension", type=float, default=3.0)
     ap.add_argument("--primary", default=FITS[3], choices=FITS)
+    ap.add_argument("--sigma", default="sem", choices=("sem", "pooled"),
+                    help="weights: each point's standard error (as plot_fig6/9), or the pooled "
+                    "relative standard error for all points")
     ap.add_argument("--note", default="", help="text added to the titles (the scale)")
     a = ap.parse_args(argv)
     D = a.dimension
@@ -320,8 +339,9 @@ def main(argv=None):
         print("left out:", d)
     if len(set((q["L"], q["Ly"]) for q in pts)) > 1:
         raise SystemExit("plot_fig7.py: the sweeps differ in L1 x L2; give one lateral size")
-    pooled = assign_sigma(pts)
-    print(f"{len(pts)} points (mu, N_L); pooled relative standard error {pooled:.3g}")
+    pooled = assign_sigma(pts, a.sigma)
+    print(f"{len(pts)} points (mu, N_L); pooled relative standard error {pooled:.3g}; weights: "
+          f"{a.sigma}")
     for q in pts:
         print(f"mu = {q['mu']:g}, N_L = {q['N_L']:g} (N = {q['N']}): tau_r = {q['tau']:.4f} +- "
               f"{q['sigma']:.4f} s ({q['n']} runs)")
@@ -368,6 +388,7 @@ def main(argv=None):
                          gamma_of(P, mu), P["c"], D), "--", color=c, lw=0.9)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    nl_ticks(ax, nl)
     ax.set_xlabel("$N_L = N d^2/(L_1 L_2)$")
     ax.set_ylabel(r"$\tau_r$ (s)")
     g_txt = gamma_text(P)
@@ -399,12 +420,15 @@ def main(argv=None):
                         mfc="none", capsize=2, label=f"$\\mu$ = {mu:g}")
         ax.plot(x, 1.0 / x, "k-", lw=1.0, label="$1/N_L$")
         ax.set_xscale("log")
-        ax.set_yscale("log")
+        ax.set_yscale("symlog", linthresh=1e-2)
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_ylim(min(-0.02, float(np.min(yy - ye)) * 1.5), max(2.0, float(np.max(yy + ye)) * 1.5))
+        nl_ticks(ax, nl)
         ax.set_xlabel("$N_L$")
         ax.set_ylabel(r"$(\tau_r - \gamma)/(c\,\alpha(\tilde\varepsilon^D))$")
         key = "before (f = 1)" if panel == 0 else "after (fitted f)"
         ax.set_title(f"{title}\nrms of y - 1/N_L = {spread[key][0]:.3f}, spread across $\\mu$ = "
-                     f"{spread[key][1]:.3f}" + (f"\n{a.note}" if a.note else ""), fontsize=7)
+                     f"{spread[key][1]:.3f}", fontsize=7)
         ax.legend(fontsize=6)
     ax = axs[2]
     mm = np.array([r["mu"] for r in fmu])
@@ -428,9 +452,12 @@ def main(argv=None):
     ax.set_xscale("log")
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$f(\mu)$")
-    ax.set_title(f"f($\\mu$) from per-$\\mu$ $\\alpha_\\mu$ ({a.primary}); {gamma_text(P)}",
-                 fontsize=7)
+    ax.set_title(f"f($\\mu$): fitted ({a.primary}), and from each $\\mu$'s own "
+                 f"$\\alpha_\\mu$\n(per-$\\mu$ fit of $\\tau_r - \\gamma = \\alpha_\\mu/N_L$, "
+                 f"$\\gamma$ and c of the fit)", fontsize=7)
     ax.legend(fontsize=6)
+    if a.note:
+        fig.suptitle(a.note, fontsize=8)
     fig.tight_layout()
     fig.savefig(out8, dpi=130)
     plt.close(fig)
