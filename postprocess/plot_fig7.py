@@ -8,6 +8,7 @@ fitted relation, (tau_r - gamma)/alpha(eps~^D) against N_L, before and after the
     plot_fig7.py runs/fig7/results.h5 -o docs/figures/fig7_box3d.png
                  [--fig8 docs/figures/fig8_box3d.png] [--csv PREFIX] [--dimension 3]
                  [--primary "k1, k2, c, gamma per mu"] [--sigma sem|pooled] [--note TEXT]
+                 [--tc-check RUN.h5 ...]
 
 Per run (the /runs table): runs not at rest and runs with tau_r shorter than the tap (1/(2f), the
 settle-timing artefact of docs/model.md) are left out and listed; a point (mu, N) is the mean over
@@ -36,8 +37,10 @@ spread is the rms of y - 1/N_L over all points (0 on the master curve; units of 
 and the mu-spread the mean over N_L of the relative standard deviation of y across mu.
 Besides, per mu, alpha_mu is fitted alone (tau - gamma = alpha_mu/N_L, gamma of the primary fit)
 and the f(mu) that gives c alpha((eps f)^D) = alpha_mu is shown against the fitted f(mu) and the
-paper's (k1 = 1/3, k2 = 1/20). Writes PREFIX_points.csv and PREFIX_fits.csv with every plotted
-number.
+paper's (k1 = 1/3, k2 = 1/20). --tc-check takes run files of the same points at another t_c
+(the t_c = 1e-5 check): their mean tau_r per (mu, N) over the runs at rest is drawn filled in Fig. 7
+and compared with the sweep's point (PREFIX_tc_check.csv); they enter no fit. Writes
+PREFIX_points.csv and PREFIX_fits.csv with every plotted number.
 """
 
 import argparse
@@ -265,6 +268,37 @@ def load(path):
     return out, dropped
 
 
+def load_tc_check(paths):
+    """Run files at another t_c: per (mu, N, t_c) the mean tau_r and standard error over the runs
+    at rest (tau_r longer than the tap), and the runs left out."""
+    groups, dropped = {}, []
+    for path in paths:
+        # the summary only (tdio.read_run wants 1D series; a box's packing profile is 2D)
+        with tdio.open_h5(path) as f:
+            attrs = tdio.read_attrs(f)
+            if "summary" not in f:
+                raise tdio.TdioError(f"{path}: missing group /summary")
+            sm = tdio.read_attrs(f["summary"])
+        tdio.require_attrs(sm, ("tau_r", "n_particles", "contact_time", "frequency"), "/summary",
+                           path)
+        case = tomllib.loads(tdio.to_str(attrs.get("case", "")))
+        mu = float(case.get("contact", {}).get("friction", 0.0))
+        status = tdio.to_str(sm.get("status", attrs.get("status", "")))
+        key = (mu, int(sm["n_particles"]), float(sm["contact_time"]))
+        tau = float(sm["tau_r"])
+        if status != "at_rest" or not tau > 0.5 / float(sm["frequency"]):
+            dropped.append(f"{path}: mu = {mu:g}, N = {key[1]}, t_c = {key[2]:g}: status {status}")
+            continue
+        groups.setdefault(key, []).append(tau)
+    out = []
+    for (mu, n, tc), t in sorted(groups.items()):
+        t = np.array(t)
+        out.append({"mu": mu, "N": n, "t_c": tc, "n": t.size, "tau": float(t.mean()),
+                    "sem": float(t.std(ddof=1) / math.sqrt(t.size)) if t.size > 1 else math.nan,
+                    "members": t.tolist()})
+    return out, dropped
+
+
 def assign_sigma(pts, mode="sem"):
     """Each point's sigma: its standard error ("sem"; the pooled relative one where it has one
     member), or the pooled relative standard error times tau for every point ("pooled": with two
@@ -328,6 +362,8 @@ def main(argv=None):
                     help="weights: each point's standard error (as plot_fig6/9), or the pooled "
                     "relative standard error for all points")
     ap.add_argument("--note", default="", help="text added to the titles (the scale)")
+    ap.add_argument("--tc-check", nargs="*", default=[], metavar="RUN.h5",
+                    help="run files of the same points at another t_c, drawn filled in Fig. 7")
     a = ap.parse_args(argv)
     D = a.dimension
     pts, dropped = [], []
@@ -370,6 +406,21 @@ def main(argv=None):
               f"{r['f_hi']:.4f}], fitted f = {float(friction_factor(r['mu'], P['k1'], P['k2'])):.4f}"
               f", paper's f = {float(friction_factor(r['mu'], PAPER_K1, PAPER_K2)):.4f}")
 
+    tcc, tc_dropped = load_tc_check(a.tc_check)
+    for d in tc_dropped:
+        print("t_c check, left out:", d)
+    for c in tcc:
+        ref = [q for q in pts if q["mu"] == c["mu"] and q["N"] == c["N"]]
+        c["ref_tau"] = ref[0]["tau"] if ref else math.nan
+        c["ref_sem"] = ref[0]["sem"] if ref else math.nan
+        c["diff"] = c["tau"] / c["ref_tau"] - 1.0 if ref else math.nan
+        e = math.hypot(c["sem"] if np.isfinite(c["sem"]) else 0.0,
+                       c["ref_sem"] if np.isfinite(c["ref_sem"]) else 0.0)
+        c["diff_err"] = e / c["ref_tau"] if ref else math.nan
+        print(f"t_c check: mu = {c['mu']:g}, N = {c['N']}, t_c = {c['t_c']:g} s: tau_r = "
+              f"{c['tau']:.4f} s ({c['n']} runs: {', '.join(f'{x:.4f}' for x in c['members'])}) "
+              f"against {c['ref_tau']:.4f} +- {c['ref_sem']:.4f} s in the sweep: "
+              f"{100 * c['diff']:+.1f} +- {100 * c['diff_err']:.1f} %")
     mus = sorted(set(q["mu"] for q in pts))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     marks = "os^Dvp<>"
@@ -386,6 +437,12 @@ def main(argv=None):
                     label=f"$\\mu$ = {mu:g}")
         ax.plot(x, model(mu, x, q0["eps"], q0["v_peak"], q0["threshold"], P["k1"], P["k2"],
                          gamma_of(P, mu), P["c"], D), "--", color=c, lw=0.9)
+        for t in (t for t in tcc if t["mu"] == mu):
+            ax.errorbar([t["N"] / (L * Ly)], [t["tau"]],
+                        yerr=[t["sem"] if np.isfinite(t["sem"]) else 0.0],
+                        fmt=marks[k % len(marks)], color=c, capsize=2, ms=5,
+                        label=f"$\\mu$ = {mu:g}, $t_c$ = {t['t_c']:g} s ({t['n']} run"
+                        f"{'s' if t['n'] > 1 else ''})")
     ax.set_xscale("log")
     ax.set_yscale("log")
     nl_ticks(ax, nl)
@@ -502,6 +559,18 @@ def main(argv=None):
                         f"{float(friction_factor(r['mu'], P['k1'], P['k2'])):.6g}",
                         f"{float(friction_factor(r['mu'], PAPER_K1, PAPER_K2)):.6g}"])
     print(f"wrote {prefix}_points.csv, {prefix}_fits.csv")
+    if tcc:
+        with open(prefix + "_tc_check.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["mu", "N", "t_c_s", "n_members", "tau_r_mean_s", "tau_r_sem_s",
+                        "members_s", "sweep_tau_r_mean_s", "sweep_tau_r_sem_s", "difference",
+                        "difference_err"])
+            for c in tcc:
+                w.writerow([c["mu"], c["N"], c["t_c"], c["n"], f"{c['tau']:.6g}",
+                            f"{c['sem']:.4g}", ";".join(f"{x:.6g}" for x in c["members"]),
+                            f"{c['ref_tau']:.6g}", f"{c['ref_sem']:.4g}", f"{c['diff']:.4g}",
+                            f"{c['diff_err']:.4g}"])
+        print(f"wrote {prefix}_tc_check.csv")
     return 0
 
 

@@ -153,13 +153,39 @@ def write_sweep(path):
                          dtype=h5py.string_dtype(encoding="utf-8"))
 
 
+def write_run(path, mu, n, tau, status, tc=1e-5):
+    """A run file with what --tc-check reads: the case, /summary and a 2D /series dataset (as a
+    box's packing profile)."""
+    with h5py.File(path, "w") as f:
+        f.attrs["case"] = CASE + f"[contact]\nfriction = {mu}\ncontact_time = {tc}\n"
+        f.attrs["status"] = status
+        g = f.create_group("summary")
+        for k, v in (("tau_r", tau), ("n_particles", n), ("contact_time", tc),
+                     ("frequency", 30.0)):
+            g.attrs[k] = v
+        g.attrs["status"] = status
+        f.create_group("series").create_dataset("packing_profile", data=np.zeros((3, 2)))
+
+
 class Script(unittest.TestCase):
     def test_figures_and_csv(self):
         with tempfile.TemporaryDirectory() as d:
             h5 = os.path.join(d, "results.h5")
             write_sweep(h5)
+            ref = float(plot_fig7.model(0.1, 2.0, EPS, V_PEAK, THR, K1, K2, GAMMA, C))
+            runs = []
+            for k, (tau, st) in enumerate(((1.1 * ref, "at_rest"), (1.3 * ref, "at_rest"),
+                                           (ref, "not_at_rest"))):
+                runs.append(os.path.join(d, f"tc{k}.h5"))
+                write_run(runs[-1], 0.1, 50, tau, st)
             png7, png8 = os.path.join(d, "fig7_x.png"), os.path.join(d, "fig8_x.png")
-            self.assertEqual(plot_fig7.main([h5, "-o", png7, "--fig8", png8]), 0)
+            self.assertEqual(plot_fig7.main([h5, "-o", png7, "--fig8", png8, "--tc-check"]
+                                            + runs), 0)
+            with open(os.path.join(d, "fig7_x_tc_check.csv")) as fh:
+                tc = list(csv.DictReader(fh))
+            self.assertEqual(len(tc), 1)
+            self.assertEqual(tc[0]["n_members"], "2")  # the run not at rest is left out
+            self.assertAlmostEqual(float(tc[0]["difference"]), 0.2, delta=0.01)
             self.assertTrue(os.path.getsize(png7) > 0 and os.path.getsize(png8) > 0)
             with open(os.path.join(d, "fig7_x_fits.csv")) as fh:
                 rows = list(csv.reader(fh))
