@@ -236,7 +236,20 @@ int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
     right_state(0, rr, ur);
     mom_flux_[0] = rr * std::max(-ur, 0.0) * (-ur) + rr * std::min(ur, 0.0) * ur;
   }
+  // The base's floor (wall-kernel base): no mass crosses the faces more than half a cell below
+  // the base's contact distance h_c, so nothing enters the cells deep inside the support, where
+  // any mass that the upwind flux carries in would take the spring's energy without the spring
+  // having done work on it (docs/bsr.md, "Eq. 17 on the Eulerian grid").
+  const std::size_t floor_face = mirror
+                                     ? 0
+                                     : static_cast<std::size_t>(std::clamp(
+                                           std::floor((frame.wall + wall_.support()) / dz_ - 0.5),
+                                           0.0, static_cast<double>(n_ - 1)));
   for (std::size_t f = 1; f < n_; ++f) {
+    if (f <= floor_face) {
+      mass_flux_[f] = mom_flux_[f] = 0.0;
+      continue;
+    }
     double rl, ul, rr, ur;
     left_state(f - 1, rl, ul);
     right_state(f, rr, ur);

@@ -330,9 +330,17 @@ class EulerianModel {
     const double v = flight_.velocity - g_ * tau;
     return {x, v, -g_, b.position - x, b.velocity - v};
   }
-  // The momenta in a grid whose velocity is lower by dv.
+  // The momenta in a grid whose velocity is lower by dv. CVODE restarts from this state, and
+  // CVodeInit refuses an initial state outside the constraints rho >= 0: where its projection left
+  // round-off below zero (values like -5e-140 kg/m, eulerian.hpp), those cells are set to 0, the
+  // value the projection aims at (mass change < 1e-6 rho_vac dz per cell); anything more negative
+  // is left for CVODE to refuse.
   void boost(std::vector<double>& y, double dv) const {
-    for (std::size_t k = 0; k < col_.cells(); ++k) y[2 * k + 1] += y[2 * k] * dv;
+    const double roundoff = 1e-6 * col_.grid().vacuum_density;
+    for (std::size_t k = 0; k < col_.cells(); ++k) {
+      if (y[2 * k] < 0.0 && y[2 * k] > -roundoff) y[2 * k] = y[2 * k + 1] = 0.0;
+      y[2 * k + 1] += y[2 * k] * dv;
+    }
   }
   struct Flight {
     bool active = false;

@@ -616,7 +616,8 @@ TEST(BsrEulerian, RestTimeApproachesTheLagrangianOneWithTheMirrorBase) {
 // In the base's frame the column's energy cannot grow, so its centre of mass leaves at most at
 // 2 v_peak (the Lagrangian passes the same check, test_lagrangian.cpp). Regression: with the grid
 // fixed in the lab (the base sweeping through the cells) it was 2.71 v_peak and E_max = 7.8 E0 for
-// N = 3, eps = 0.9, A = d, 4 cells per d; with the grid moving with the base 1.02 v_peak, 1.22 E0.
+// N = 3, eps = 0.9, A = d, 4 cells per d; with the grid moving with the base 1.02 v_peak, 1.22 E0;
+// with the base floor (eulerian.cpp) 1.03 v_peak, 1.12 E0.
 TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
   const Material m = steel(0.9);
   BsrSettings s = tapped_column(Discretisation::eulerian, 4, 0.05);
@@ -630,10 +631,11 @@ TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
 // tau_r on both grids with the default, wall-kernel base (the DEM's base law) and the default rest
 // rule (the relaxed state). Measured (N = 3, eps = 0.9, A = d, density_aware, bdf_band 1e-6):
 // Lagrangian 0.1920 / 0.19066 s (4 / 8 nodes per d; 16 and 32 fail: nodes 0 and 1 cross at the
-// base during the tap); Eulerian with the flight frame 0.553 / 0.19091 / 0.18861 s (d/8, d/16,
-// d/32; at d/8 the landing leaves E above the threshold until 0.55 s): +0.13 % and -1.1 % against
-// the Lagrangian 8-node value. Both columns land plastically and E(t) falls below the threshold at
-// the first landing, so this compares flight and landing, not a sequence of bounces.
+// base during the tap); Eulerian with the flight frame and the base floor 0.399 / 0.19082 /
+// 0.18895 s (d/8, d/16, d/32; at d/8 the landing leaves E above the threshold until 0.4 s):
+// +0.08 % and -0.9 % against the Lagrangian 8-node value. Both columns land plastically and E(t)
+// falls below the threshold at the first landing, so this compares flight and landing, not a
+// sequence of bounces.
 TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
   const Material m = steel(0.9);
   auto run = [&](Discretisation d, int per_d) {
@@ -656,7 +658,7 @@ TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
 // constant (no contact, no numerical diffusion). With the grid moving with the base the flying
 // column crosses the cells at ~1 m/s and the upwind fluxes smear it. Measured (N = 3, eps = 0.9,
 // A = d, d/4 cells): 22 occupied cells at 0.03 s and at 0.15 s in the flight frame,
-// E(0.15 s)/E(0.03 s) - 1 = -1e-10; with the grid on the base 28 -> 35 cells and -7e-5.
+// E(0.15 s)/E(0.03 s) - 1 = -1e-10; with the grid on the base 29 -> 35 cells and -7e-5.
 TEST(BsrEulerian, TheFlightFrameKeepsTheFlyingColumnIntact) {
   const Material m = steel(0.9);
   auto run = [&](bool follow) {

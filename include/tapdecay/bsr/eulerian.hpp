@@ -67,6 +67,9 @@
 // linear spring-dashpot; the base energy uses the same mean of phi_w). A partly filled cell then
 // adjusts its mass until its packed material penetrates the support by delta. The remaining
 // grid-scale circulation at the base is measured in the tests (kinetic energy ~1e-4 M g d).
+// The base floor: with the wall kernel, no mass crosses the faces more than half a cell below
+// the contact distance h_c (above the wall); the cells below stay empty (mass carried into them
+// took the spring's energy at once: docs/bsr.md, Eq. 17 on this grid).
 // Why the base's frame: on a grid fixed in the lab the base sweeps through the cells during a
 // tap, and the packed-material mean then does work on the column that its energy does not
 // account for (measured there, N = 3, A = d, d/4 cells: launch 2.71 v_peak and E_max = 7.8 E0,
