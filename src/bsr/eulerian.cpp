@@ -64,7 +64,10 @@ EulerianColumn<K>::EulerianColumn(K kernel, WallKernel wall, EulerianGrid grid, 
       slope_rho_(n_),
       slope_u_(n_),
       mass_flux_(n_ + 1),
-      mom_flux_(n_ + 1) {
+      mom_flux_(n_ + 1),
+      psi_(n_),
+      base_cons_(n_),
+      base_visc_(n_) {
   // k_r: the largest j with j dz < r (cells farther apart do not interact).
   const double r = kernel_.capabilities().radius;
   std::size_t j = 0;
@@ -118,6 +121,60 @@ typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(double w
   const double scale = half / l;
   return {scale * (wall_.theta(mid - x, u) + wall_.theta(mid + x, u)),
           scale * (wall_.potential(mid - x) + wall_.potential(mid + x))};
+}
+
+template <class K>
+std::size_t EulerianColumn<K>::floor_face(const GridFrame& frame) const {
+  if (grid_.base == BaseTreatment::mirror) return 0;
+  const double f = std::floor((frame.wall + wall_.support()) / dz_ - 0.5);
+  return static_cast<std::size_t>(std::clamp(f, 0.0, static_cast<double>(n_ - 1)));
+}
+
+template <class K>
+void EulerianColumn<K>::base_forces(const GridFrame& frame, std::span<const double> y) const {
+  std::fill(psi_.begin(), psi_.end(), 0.0);
+  std::fill(base_cons_.begin(), base_cons_.end(), 0.0);
+  std::fill(base_visc_.begin(), base_visc_.end(), 0.0);
+  if (grid_.base == BaseTreatment::mirror) return;
+  const double hc = wall_.support();
+  // Integral of phi_w over [b, top] within the support (Simpson: exact, phi_w is quadratic).
+  auto integral = [&](double b, double top) {
+    const double t = std::min(top, hc);
+    if (!(b < t)) return 0.0;
+    return (t - b) / 6.0 *
+           (wall_.potential(b) + 4.0 * wall_.potential(0.5 * (b + t)) + wall_.potential(t));
+  };
+  // E_w = sum_k rho_ref,k I(b_k, top_k) (the packed material of "The base": b = top - l,
+  // l = dz rho_k/rho_ref, rho_ref = max(rho_k, rho_k+1)); psi_k = (1/dz) dE_w/d rho_k, J/kg.
+  std::size_t last = 0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double top = (static_cast<double>(k) + 1.0) * dz_ - frame.wall;
+    if (top - dz_ >= hc) break;
+    last = k + 1;
+    const double rho = std::max(y[2 * k], 0.0);
+    const double next = k + 1 < n_ ? std::max(y[2 * (k + 1)], 0.0) : 0.0;
+    if (next > rho) {
+      const double l = dz_ * rho / next, b = top - l;
+      psi_[k] += wall_.potential(b);
+      if (k + 1 < n_) psi_[k + 1] += (integral(b, top) - l * wall_.potential(b)) / dz_;
+    } else {
+      psi_[k] += integral(top - dz_, top) / dz_;
+    }
+  }
+  // Force per unit mass: minus the upwind difference of psi across the open face the cell's
+  // outflow crosses, blended smoothly over |u| ~ 1 mm/s so that the right-hand side stays
+  // continuous (its power differs from -dE_w/dt only for |u| below that scale).
+  const std::size_t floor = floor_face(frame);
+  constexpr double u_blend = 1e-3;  // m/s
+  for (std::size_t k = floor; k < std::min(last + 1, n_); ++k) {
+    const double up = k + 1 < n_ ? psi_[k + 1] - psi_[k] : -psi_[k];
+    const double down = k > floor ? psi_[k] - psi_[k - 1] : 0.0;
+    const double s = 0.5 * (1.0 + std::tanh(u_[k] / u_blend));
+    base_cons_[k] = -(s * up + (1.0 - s) * down) / dz_;
+    const double w = u_[k] - frame.wall_velocity;
+    base_visc_[k] =
+        wall_average(frame.wall, y, k, w).theta - wall_average(frame.wall, y, k, 0.0).theta;
+  }
 }
 
 template <class K>
@@ -240,13 +297,9 @@ int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
   // the base's contact distance h_c, so nothing enters the cells deep inside the support, where
   // any mass that the upwind flux carries in would take the spring's energy without the spring
   // having done work on it (docs/bsr.md, "Eq. 17 on the Eulerian grid").
-  const std::size_t floor_face = mirror
-                                     ? 0
-                                     : static_cast<std::size_t>(std::clamp(
-                                           std::floor((frame.wall + wall_.support()) / dz_ - 0.5),
-                                           0.0, static_cast<double>(n_ - 1)));
+  const std::size_t floor = floor_face(frame);
   for (std::size_t f = 1; f < n_; ++f) {
-    if (f <= floor_face) {
+    if (f <= floor) {
       mass_flux_[f] = mom_flux_[f] = 0.0;
       continue;
     }
@@ -265,13 +318,12 @@ int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
     mom_flux_[n_] = ml * ul;
   }
 
+  base_forces(frame, y);
   const double inv_dz = 1.0 / dz_;
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k];
     // The grid's frame accelerates at A: its pseudo-force -A joins gravity.
-    const double external =
-        -g_ - frame.acceleration +
-        (mirror ? 0.0 : wall_average(frame.wall, y, k, u_[k] - frame.wall_velocity).theta);
+    const double external = -g_ - frame.acceleration + base_cons_[k] + base_visc_[k];
     ydot[2 * k] = (mass_flux_[k] - mass_flux_[k + 1]) * inv_dz;
     // Below the floor phi_k < 1 switches gravity and the base off (the interactions in F already
     // carry phi_k phi_l), so that q/rho stays bounded as rho -> 0 (see the header).
@@ -321,16 +373,14 @@ double EulerianColumn<K>::power(const GridFrame& frame, std::span<const double> 
   velocities(y);
   constexpr bool density = K::kind == KernelKind::density;
   if constexpr (density) smooth(y);
+  base_forces(frame, y);
   double p = 0.0;
   for (std::size_t k = 0; k < n_; ++k) {
     const double mk = y[2 * k] * dz_;
-    // The base (lab velocities u = u' + V, v_b = V + wall_velocity), its means over the cell's
-    // packed material as in rhs().
-    const double w = u_[k] - frame.wall_velocity;
-    const double cons = wall_average(frame.wall, y, k, 0.0).theta;
-    const double visc = wall_average(frame.wall, y, k, w).theta - cons;
+    // The base (lab velocities u = u' + V, v_b = V + wall_velocity), as in rhs().
     p += phi_[k] * mk *
-         ((u_[k] + frame.velocity) * visc + (frame.velocity + frame.wall_velocity) * cons);
+         ((u_[k] + frame.velocity) * base_visc_[k] +
+          (frame.velocity + frame.wall_velocity) * base_cons_[k]);
     for (std::size_t j = 1; j <= reach_ && k + j < n_; ++j) {
       const std::size_t l = k + j;
       const double weight = phi_[k] * phi_[l];

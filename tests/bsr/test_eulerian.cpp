@@ -631,9 +631,10 @@ TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
 // tau_r on both grids with the default, wall-kernel base (the DEM's base law) and the default rest
 // rule (the relaxed state). Measured (N = 3, eps = 0.9, A = d, density_aware, bdf_band 1e-6):
 // Lagrangian 0.1920 / 0.19066 s (4 / 8 nodes per d; 16 and 32 fail: nodes 0 and 1 cross at the
-// base during the tap); Eulerian with the flight frame and the base floor 0.399 / 0.19082 /
-// 0.18895 s (d/8, d/16, d/32; at d/8 the landing leaves E above the threshold until 0.4 s):
-// +0.08 % and -0.9 % against the Lagrangian 8-node value. Both columns land plastically and E(t)
+// base during the tap); Eulerian (flight frame, base floor, energy-consistent base force)
+// 0.818 / 0.632 / 0.19709 / 0.18974 s (d/4, d/8, d/16, d/32; up to d/8 the smeared landing leaves
+// E above the threshold for longer): +3.4 % and -0.5 % against the Lagrangian 8-node value. The
+// finest, d/32, is the test (~40 s). Both columns land plastically and E(t)
 // falls below the threshold at the first landing, so this compares flight and landing, not a
 // sequence of bounces.
 TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
@@ -643,14 +644,30 @@ TEST(BsrEulerian, RestTimeAgreesWithTheLagrangianOneWithTheWallKernelBase) {
     s.sample_interval = 0.0;
     return run_bsr(s, m, core::HalfSine(30.0, m.diameter));
   };
-  const BsrResult l = run(Discretisation::lagrangian, 8), e = run(Discretisation::eulerian, 16);
+  const BsrResult l = run(Discretisation::lagrangian, 8), e = run(Discretisation::eulerian, 32);
   std::printf(
-      "[ measured ] wall-kernel base: tau_r lagrangian (8/d) %.5g s, eulerian (d/16) %.5g s "
+      "[ measured ] wall-kernel base: tau_r lagrangian (8/d) %.5g s, eulerian (d/32) %.5g s "
       "(%+.2f %%)\n",
       l.tau_r, e.tau_r, 100.0 * (e.tau_r / l.tau_r - 1.0));
   ASSERT_TRUE(l.at_rest);
   ASSERT_TRUE(e.at_rest);
   EXPECT_NEAR(e.tau_r / l.tau_r, 1.0, 0.02);
+}
+
+// Eq. 17 on the Eulerian grid with the wall-kernel base: E(t) - E(0) - W(t) is what the
+// discretisation does beyond the forces' work. Regression: with the base's force taken as the mean
+// of the wall kernel over a cell's packed material it was 30 E0 (d/4; the force did work that its
+// energy did not pay for, docs/bsr.md); with the force from the base energy's chemical potential
+// (upwind differences) 0.29 E0 (d/4), 0.10 (d/8), 0.18 (d/16), 0.21 (d/32) over 1 s: the fluxes'
+// numerical dissipation. Measured here over the tap (0.1 s, d/4): 0.12 E0.
+TEST(BsrEulerian, EnergyBudgetOfEq17IsClosedToTheFluxesDissipation) {
+  const Material m = steel(0.9);
+  const BsrResult r =
+      run_bsr(tapped_column(Discretisation::eulerian, 4, 0.1), m, core::HalfSine(30.0, m.diameter));
+  std::printf("[ measured ] eulerian Eq. 17 residual over 0.1 s: %.3g E0\n",
+              r.energy_budget_residual);
+  ASSERT_TRUE(std::isfinite(r.energy_budget_residual));
+  EXPECT_LT(r.energy_budget_residual, 0.5);
 }
 
 // The flight frame (bsr.follow_flight, run.cpp): during the flight after the tap the grid follows

@@ -62,11 +62,14 @@
 // shot out of the base's support at up to 500 m/s. Instead the material of cell k is taken to be
 // packed against the cell's upper face at the density of the cell above where that is denser (the
 // interface reconstruction of the lowest, partly filled cell of a column): it occupies heights
-// [h_top - l, h_top], h_top = z_{k+1/2}, l = dz rho_k/max(rho_k, rho_{k+1}), and A_k is the
-// mean of theta over that interval (two-point Gauss-Legendre on the part below h_c, exact for the
-// linear spring-dashpot; the base energy uses the same mean of phi_w). A partly filled cell then
+// [h_top - l, h_top], h_top = z_{k+1/2}, l = dz rho_k/max(rho_k, rho_{k+1}); the base energy is
+// the mean of phi_w over that interval, and A_k is its dashpot's mean there plus, for the spring,
+// minus the upwind difference of psi_k = (1/dz) dE_w/d rho_k across the face the cell's outflow
+// crosses: its power is then exactly -dE_w/dt under first-order fluxes (docs/bsr.md, Eq. 17 on the
+// Eulerian grid; the mean of the spring over the material, used before, did work its energy did
+// not pay for: residual 11-31 E0, now 0.1-0.3 E0). A partly filled cell then
 // adjusts its mass until its packed material penetrates the support by delta. The remaining
-// grid-scale circulation at the base is measured in the tests (kinetic energy ~1e-4 M g d).
+// grid-scale circulation at the base is measured in the tests (kinetic energy 6e-6 - 3e-5 M g d).
 // The base floor: with the wall kernel, no mass crosses the faces more than half a cell below
 // the contact distance h_c (above the wall); the cells below stay empty (mass carried into them
 // took the spring's energy at once: docs/bsr.md, Eq. 17 on this grid).
@@ -205,6 +208,13 @@ class EulerianColumn {
   };
   // u: the cell's velocity relative to the wall.
   WallAverage wall_average(double wall, std::span<const double> y, std::size_t k, double u) const;
+  // The lowest face that mass crosses (the base floor; 0 with the mirror).
+  std::size_t floor_face(const GridFrame& frame) const;
+  // The base's force per unit mass on every cell, after velocities(): base_cons_ from the
+  // chemical potential psi_k = (1/dz) dE_w/d rho_k of the base energy E_w (upwind differences, so
+  // that its power is exactly -dE_w/dt under the first-order fluxes), base_visc_ the dashpot's
+  // mean over the cell's packed material.
+  void base_forces(const GridFrame& frame, std::span<const double> y) const;
   void velocities(std::span<const double> y) const;
   void smooth(std::span<const double> y) const;
 
@@ -216,7 +226,7 @@ class EulerianColumn {
   std::size_t reach_;
   std::vector<double> weights_;  // W(j dz), j = 0 .. k_r (density kernels)
   mutable std::vector<double> u_, phi_, rho_bar_, force_, slope_rho_, slope_u_, mass_flux_,
-      mom_flux_;
+      mom_flux_, psi_, base_cons_, base_visc_;
   mutable std::string failure_;
 };
 

@@ -77,7 +77,7 @@ struct BsrResult {
   double final_time = 0;
   // Eq. 17 budget along the tap: the work of the non-conservative forces W(t) =
   // integral of P dt and max_t |E(t) - E(0) - W(t)| / E0; NaN where not computed (the mirror
-  // base on the Eulerian grid). On the Eulerian grid it does not close (docs/bsr.md).
+  // base on the Eulerian grid). On the Eulerian grid it holds the fluxes' numerical dissipation.
   double dissipated_work = std::numeric_limits<double>::quiet_NaN();
   double energy_budget_residual = std::numeric_limits<double>::quiet_NaN();
   double mass_lost = 0;  // Eulerian: largest fraction of the mass that left the grid
