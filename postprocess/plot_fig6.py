@@ -27,7 +27,6 @@ import csv
 import math
 import os
 import sys
-import tomllib
 
 import numpy as np
 
@@ -82,11 +81,7 @@ def load_points(path):
     docstring for what is left out)."""
     res = tdio.read_results(path, points=("n_particles",),
                             runs=("point", "status", "tau_r", "n_particles", "frequency"))
-    case = tomllib.loads(tdio.to_str(res["attrs"].get("case", "")))
-    scene = case.get("scene", {})
-    if scene.get("type") != "box3d":
-        raise SystemExit(f"{path}: scene.type is {scene.get('type')!r}, not box3d")
-    lx, ly = float(scene["width_x_over_d"]), float(scene["width_y_over_d"])
+    _, lx, ly = tdio.box3d_case(res, path)
     runs = res["runs"]
     status = [tdio.to_str(s) for s in runs["status"]]
     tau = np.asarray(runs["tau_r"], dtype=float)
@@ -118,13 +113,11 @@ def main(argv=None):
                     help="points with N_L below this are plotted (x) but not fitted")
     ap.add_argument("--note", default="", help="text added to the figure's title (the scale)")
     a = ap.parse_args(argv)
-    pts, dropped = [], []
-    for p in a.results:
+    def with_file(p):
         o, d = load_points(p)
-        pts += [dict(q, file=p) for q in o]
-        dropped += d
-    for d in dropped:
-        print("left out:", d)
+        return [dict(q, file=p) for q in o], d
+
+    pts = tdio.load_sweeps(a.results, with_file)
     rel = [q["sem"] / q["tau"] for q in pts if np.isfinite(q["sem"])]
     pooled = float(np.sqrt(np.mean(np.square(rel)))) if rel else 0.02
     for q in pts:

@@ -230,11 +230,7 @@ def per_mu_factor(pts, fit, D=3.0):
 def load(path):
     res = tdio.read_results(path, points=(), runs=("status", "tau_r", "n_particles", "frequency",
                                                    "v_peak", "threshold", "restitution"))
-    case = tomllib.loads(tdio.to_str(res["attrs"].get("case", "")))
-    scene = case.get("scene", {})
-    if scene.get("type") != "box3d":
-        raise SystemExit(f"{path}: scene.type is {scene.get('type')!r}, not box3d")
-    lx, ly = float(scene["width_x_over_d"]), float(scene["width_y_over_d"])
+    case, lx, ly = tdio.box3d_case(res, path)
     runs = res["runs"]
     nrun = runs["_n"]
     if "contact.friction" in runs:
@@ -366,13 +362,7 @@ def main(argv=None):
                     help="run files of the same points at another t_c, drawn filled in Fig. 7")
     a = ap.parse_args(argv)
     D = a.dimension
-    pts, dropped = [], []
-    for p in a.results:
-        o, d = load(p)
-        pts += o
-        dropped += d
-    for d in dropped:
-        print("left out:", d)
+    pts = tdio.load_sweeps(a.results, load)
     if len(set((q["L"], q["Ly"]) for q in pts)) > 1:
         raise SystemExit("plot_fig7.py: the sweeps differ in L1 x L2; give one lateral size")
     pooled = assign_sigma(pts, a.sigma)

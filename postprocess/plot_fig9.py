@@ -22,7 +22,6 @@ import csv
 import math
 import os
 import sys
-import tomllib
 
 import numpy as np
 
@@ -51,9 +50,7 @@ def model(eps_pp, eps_w, L, n_l, eta, gamma, v_peak, threshold, D):
 def load(path):
     res = tdio.read_results(path, points=(), runs=("status", "tau_r", "n_particles", "frequency",
                                                    "v_peak", "threshold", "restitution"))
-    case = tomllib.loads(tdio.to_str(res["attrs"].get("case", "")))
-    scene = case.get("scene", {})
-    lx, ly = float(scene["width_x_over_d"]), float(scene["width_y_over_d"])
+    case, lx, ly = tdio.box3d_case(res, path)
     runs = res["runs"]
     if "walls.restitution" in runs:
         ew = np.asarray(runs["walls.restitution"], dtype=float)
@@ -125,13 +122,7 @@ def main(argv=None):
     ap.add_argument("--dimension", type=float, default=3.0)
     ap.add_argument("--note", default="")
     a = ap.parse_args(argv)
-    pts, dropped = [], []
-    for p in a.results:
-        o, d = load(p)
-        pts += o
-        dropped += d
-    for d in dropped:
-        print("left out:", d)
+    pts = tdio.load_sweeps(a.results, load)
     rel = [q["sem"] / q["tau"] for q in pts if np.isfinite(q["sem"]) and q["sem"] > 0]
     pooled = float(np.sqrt(np.mean(np.square(rel)))) if rel else 0.02
     for q in pts:

@@ -208,6 +208,29 @@ def read_results(path, points=(), runs=None, fits=None, root=()):
     return out
 
 
+def box3d_case(results, path):
+    """The case of a box3d sweep's results and its lateral sizes: (case dict, L1/d, L2/d); exits
+    with a message naming the file for any other scene type."""
+    import tomllib
+    case = tomllib.loads(to_str(results["attrs"].get("case", "")))
+    scene = case.get("scene", {})
+    if scene.get("type") != "box3d":
+        raise SystemExit(f"{path}: scene.type is {scene.get('type')!r}, not box3d")
+    return case, float(scene["width_x_over_d"]), float(scene["width_y_over_d"])
+
+
+def load_sweeps(paths, load):
+    """Points of several sweeps by ``load(path) -> (points, left_out)``; prints what was left out."""
+    pts, dropped = [], []
+    for p in paths:
+        o, d = load(p)
+        pts += o
+        dropped += d
+    for d in dropped:
+        print("left out:", d)
+    return pts
+
+
 def swept_keys(results):
     """The swept case keys of a results dict, as a list (``[]`` if the attribute is absent)."""
     raw = results["attrs"].get("swept_keys", "")
