@@ -107,10 +107,9 @@ class LagrangianModel {
   // The lab frame throughout.
   void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
   bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
-  void note_state(std::span<const double>) const {}
   double grid_position(BaseMotion) const { return 0.0; }
   template <class BaseAt>
-  double frame_step_limit(double, double t_limit, const BaseAt&) const {
+  double frame_step_limit(double, double t_limit, std::span<const double>, const BaseAt&) const {
     return t_limit;
   }
   bool on_base(BaseMotion b, std::span<const double> y) const {
@@ -258,17 +257,16 @@ class EulerianModel {
   // before the base, moving in the grid, comes within a cell of the support (scanned in steps of
   // 1e-4 s; update_frame() then switches back).
   template <class BaseAt>
-  double frame_step_limit(double t, double t_limit, const BaseAt& base_at) const {
+  double frame_step_limit(double t, double t_limit, std::span<const double> y,
+                          const BaseAt& base_at) const {
     if (!flight_.active) return t_limit;
-    const double level = flight_bottom_ - wall_.support() - col_.cell_width();
+    const double level = bottom(y) - wall_.support() - col_.cell_width();
     for (double tt = t; tt < t_limit; tt += 1e-4)
       if (frame(base_at(tt)).wall >= level) return std::max(tt, t + 1e-9);
     return t_limit;
   }
   // The lab height of the grid's z = 0, m.
   double grid_position(BaseMotion b) const { return frame(b).position; }
-  // Records where the column's lowest material is (in the grid) for frame_step_limit().
-  void note_state(std::span<const double> y) const { flight_bottom_ = bottom(y); }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   // Mass leaves only through the grid's top; the fraction that has.
   double mass_lost(std::span<const double> y) const { return 1.0 - col_.total_mass(y) / mass_; }
@@ -352,7 +350,7 @@ class EulerianModel {
   bool mirror_ = false, follow_flight_ = false;
   // The frame's state: the protocol runs one model once, in time order.
   mutable Flight flight_;
-  mutable double wall_offset_ = 0.0, flight_bottom_ = 0.0;
+  mutable double wall_offset_ = 0.0;
 };
 
 std::string mass_lost_message(const char* phase, double t, double lost, double top) {
@@ -486,7 +484,8 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
     while (t < seg_end) {
       try {
         if (!first)
-          t = cv.step(model.frame_step_limit(t, std::min(seg_end, t + step_horizon), base_at), y);
+          t = cv.step(model.frame_step_limit(t, std::min(seg_end, t + step_horizon), y, base_at),
+                      y);
       } catch (const SolverError& e) {
         throw fail(t <= t_end ? "tap" : "decay after the tap", e);
       }
@@ -548,7 +547,6 @@ BsrResult run_model(const Model& model, const BsrSettings& s, const Material& ma
         r.tau_r = t;
         break;
       }
-      model.note_state(y);
       if (model.update_frame(b, y)) {  // the Eulerian grid starts or ends a flight
         add(r.tap_stats, cv.stats());
         cv.initialize(t, y);
