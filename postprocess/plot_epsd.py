@@ -29,6 +29,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import report  # noqa: E402
 import tdio  # noqa: E402
+import tdplot  # noqa: E402
 
 
 def fit_free_gamma(eps, v_peak, threshold, n_l, tau, sigma):
@@ -93,9 +94,7 @@ def main(argv=None):
     ax.set_ylabel(r"$\tau_r$ (s)")
     ax.set_title("eps^D rule (Eq. 21): t_c = 1e-4 s, A/d = 2, 3 packings per point", fontsize=8)
     ax.legend(fontsize=6)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(a.output)), exist_ok=True)
-    fig.savefig(a.output, dpi=130)
+    tdplot.save(fig, a.output)
     prefix = a.csv or os.path.splitext(a.output)[0]
     with open(prefix + "_points.csv", "w", newline="") as fh:
         w = csv.writer(fh)
@@ -106,7 +105,7 @@ def main(argv=None):
         w.writerow(["scene", "file", "D_gamma_fixed", "D_err", "reduced_chi2", "D_gamma_free",
                     "D_err", "gamma_s", "gamma_err", "reduced_chi2"])
         w.writerows(fits)
-    print(f"wrote {a.output}, {prefix}_points.csv, {prefix}_fits.csv")
+    print(f"wrote {prefix}_points.csv, {prefix}_fits.csv")
     return 0
 
 

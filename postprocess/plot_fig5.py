@@ -12,7 +12,6 @@ Sample run:
 """
 
 import argparse
-import os
 
 import h5py
 import numpy as np
@@ -21,6 +20,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import tdplot  # noqa: E402
 
 
 def main():
@@ -64,10 +64,7 @@ def main():
                                       if line.startswith(("restitution", "amplitude_over_d",
                                                           "n_particles", "contact_time")))[:90],
                  fontsize=8)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(a.output)), exist_ok=True)
-    fig.savefig(a.output, dpi=130)
-    print(f"wrote {a.output}")
+    tdplot.save(fig, a.output)
 
 
 if __name__ == "__main__":

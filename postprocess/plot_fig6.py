@@ -38,6 +38,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import tdio  # noqa: E402
+import tdplot  # noqa: E402
 
 
 def eq5(n_l, alpha, beta, gamma):
@@ -206,10 +207,7 @@ def main(argv=None):
                  + f"; spread {spread:.3f}"
                  + (f"\n{a.note}" if a.note else ""), fontsize=8)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(a.output)), exist_ok=True)
-    fig.savefig(a.output, dpi=130)
-    print(f"wrote {a.output}")
+    tdplot.save(fig, a.output)
 
     prefix = a.csv or os.path.splitext(a.output)[0]
     with open(prefix + "_points.csv", "w", newline="") as fh:

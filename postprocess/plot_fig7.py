@@ -60,6 +60,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import tdio  # noqa: E402
+import tdplot  # noqa: E402
 from report import theory_alpha, G  # noqa: E402
 
 PAPER_K1, PAPER_K2 = 1.0 / 3.0, 1.0 / 20.0
@@ -446,11 +447,7 @@ def main(argv=None):
                  + (f", c = {P['c']:.3g}" if np.isfinite(P["c_err"]) else "")
                  + (f"\n{a.note}" if a.note else ""), fontsize=7)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(a.output)), exist_ok=True)
-    fig.savefig(a.output, dpi=130)
-    plt.close(fig)
-    print(f"wrote {a.output}")
+    tdplot.save(fig, a.output)
 
     # Fig. 8: before / after the f(mu) rescaling, and f(mu)
     out8 = a.fig8 or os.path.join(os.path.dirname(os.path.abspath(a.output)),
@@ -505,10 +502,7 @@ def main(argv=None):
     ax.legend(fontsize=6)
     if a.note:
         fig.suptitle(a.note, fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out8, dpi=130)
-    plt.close(fig)
-    print(f"wrote {out8}")
+    tdplot.save(fig, out8)
 
     prefix = a.csv or os.path.splitext(a.output)[0]
     with open(prefix + "_points.csv", "w", newline="") as fh:

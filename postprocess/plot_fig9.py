@@ -33,6 +33,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import tdio  # noqa: E402
+import tdplot  # noqa: E402
 from report import theory_alpha, G  # noqa: E402
 
 
@@ -160,10 +161,7 @@ def main(argv=None):
         ax.set_xlabel(r"$\varepsilon_w$")
         ax.set_ylabel(r"$\tau_r$ (s)")
         ax.legend(fontsize=6)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(a.output)), exist_ok=True)
-    fig.savefig(a.output, dpi=130)
-    print(f"wrote {a.output}")
+    tdplot.save(fig, a.output)
     prefix = a.csv or os.path.splitext(a.output)[0]
     with open(prefix + "_points.csv", "w", newline="") as fh:
         w = csv.writer(fh)

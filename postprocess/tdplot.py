@@ -3,6 +3,7 @@
 matplotlib with the Agg backend: the scripts only write PNGs.
 """
 
+import os
 import re
 
 import matplotlib
@@ -40,6 +41,15 @@ RC = {
 def setup():
     """Apply the common rcParams."""
     plt.rcParams.update(RC)
+
+
+def save(fig, path, dpi=130):
+    """tight_layout, create the folder, write the figure, close it and say so."""
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    print(f"wrote {path}")
 
 
 def colour(i):
