@@ -617,7 +617,7 @@ TEST(BsrEulerian, RestTimeApproachesTheLagrangianOneWithTheMirrorBase) {
 // 2 v_peak (the Lagrangian passes the same check, test_lagrangian.cpp). Regression: with the grid
 // fixed in the lab (the base sweeping through the cells) it was 2.71 v_peak and E_max = 7.8 E0 for
 // N = 3, eps = 0.9, A = d, 4 cells per d; with the grid moving with the base 1.02 v_peak, 1.22 E0;
-// with the base floor (eulerian.cpp) 1.03 v_peak, 1.12 E0.
+// with the base floor and the energy-consistent base force (eulerian.cpp) 0.90 v_peak, 1.13 E0.
 TEST(BsrEulerian, LaunchNeverExceedsTwiceThePeakBaseSpeed) {
   const Material m = steel(0.9);
   BsrSettings s = tapped_column(Discretisation::eulerian, 4, 0.05);
@@ -675,7 +675,7 @@ TEST(BsrEulerian, EnergyBudgetOfEq17IsClosedToTheFluxesDissipation) {
 // constant (no contact, no numerical diffusion). With the grid moving with the base the flying
 // column crosses the cells at ~1 m/s and the upwind fluxes smear it. Measured (N = 3, eps = 0.9,
 // A = d, d/4 cells): 22 occupied cells at 0.03 s and at 0.15 s in the flight frame,
-// E(0.15 s)/E(0.03 s) - 1 = -1e-10; with the grid on the base 29 -> 35 cells and -7e-5.
+// E(0.15 s)/E(0.03 s) - 1 = 3e-11; with the grid on the base 28 -> 35 cells and -6e-5.
 TEST(BsrEulerian, TheFlightFrameKeepsTheFlyingColumnIntact) {
   const Material m = steel(0.9);
   auto run = [&](bool follow) {
