@@ -1,6 +1,9 @@
-// The kernel registry, generated from the AnyKernel list (kernels.hpp), and the parameter helpers
-// shared by every kernel: validation and overrides by name.
+// The kernel registry (registry.hpp), the built-in kernels from the AnyKernel list (kernels.hpp),
+// and the parameter helpers shared by every kernel: validation and overrides by name.
 #include "tapdecay/bsr/kernels.hpp"
+
+#include <deque>
+#include <optional>
 
 #include <array>
 #include <cctype>
@@ -9,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "tapdecay/bsr/registry.hpp"
 #include "tapdecay/core/error.hpp"
 
 namespace tapdecay::bsr {
@@ -94,73 +98,73 @@ void apply_overrides_impl(std::string_view kernel, const KernelOverrides& overri
 
 namespace {
 
-template <class K>
-std::vector<ParameterInfo> parameter_info(const Material& m) {
-  const auto p = K::Parameters::from_material(m);
-  std::vector<ParameterInfo> out;
-  for (const auto& f : K::Parameters::fields()) out.push_back({f.name, f.unit, f.doc, p.*f.member});
-  return out;
+template <std::size_t... I>
+std::deque<KernelEntry> builtin_kernels(std::index_sequence<I...>) {
+  return {kernel_entry<std::variant_alternative_t<I, AnyKernel>>()...};
 }
 
-template <class K>
-AnyKernel make_one(const Material& m, const KernelOverrides& o) {
-  auto p = K::Parameters::from_material(m);
-  apply_overrides(K::name, p, K::Parameters::fields(), o);
-  return K(p);
+// The registry, the built-in kernels first (the first is the default), in AnyKernel's order.
+std::deque<KernelEntry>& registry() {
+  static std::deque<KernelEntry> entries =
+      builtin_kernels(std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
+  return entries;
 }
-
-struct Entry {
-  std::string_view name;
-  std::string_view summary;
-  AnyKernel (*make)(const Material&, const KernelOverrides&);
-  std::vector<ParameterInfo> (*parameters)(const Material&);
-};
 
 template <std::size_t... I>
-constexpr auto make_table(std::index_sequence<I...>) {
-  return std::array<Entry, sizeof...(I)>{
-      Entry{std::variant_alternative_t<I, AnyKernel>::name,
-            std::variant_alternative_t<I, AnyKernel>::summary,
-            &make_one<std::variant_alternative_t<I, AnyKernel>>,
-            &parameter_info<std::variant_alternative_t<I, AnyKernel>>}...};
-}
-
-// One row per AnyKernel alternative.
-constexpr auto kTable = make_table(std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
-
-const Entry& find(std::string_view name) {
-  for (const auto& e : kTable) {
-    if (e.name == name) return e;
-  }
-  throw InputError(
-      {"unknown BSR kernel '" + std::string(name) + "'; allowed: " + join(kernel_names())});
+AnyKernel make_builtin(std::string_view name, const Material& m, const KernelOverrides& o,
+                       std::index_sequence<I...>) {
+  std::optional<AnyKernel> k;
+  ((std::variant_alternative_t<I, AnyKernel>::name == name
+        ? (void)k.emplace(make_kernel_of<std::variant_alternative_t<I, AnyKernel>>(m, o))
+        : (void)0),
+   ...);
+  if (!k)
+    throw InputError({"'" + std::string(name) +
+                      "' is not a built-in BSR kernel; built-in: " + join(kernel_names())});
+  return *k;
 }
 
 }  // namespace
 
+void add_kernel(KernelEntry entry) {
+  for (auto& e : registry())
+    if (e.name == entry.name) {
+      e = std::move(entry);
+      return;
+    }
+  registry().push_back(std::move(entry));
+}
+
+const KernelEntry& find_kernel(std::string_view name) {
+  for (const auto& e : registry())
+    if (e.name == name) return e;
+  throw InputError(
+      {"unknown BSR kernel '" + std::string(name) + "'; allowed: " + join(kernel_names())});
+}
+
 std::vector<std::string_view> kernel_names() {
   std::vector<std::string_view> names;
-  for (const auto& e : kTable) names.push_back(e.name);
+  for (const auto& e : registry()) names.push_back(e.name);
   return names;
 }
 
 AnyKernel make_kernel(std::string_view name, const Material& material,
                       const KernelOverrides& overrides) {
-  return find(name).make(material, overrides);
+  find_kernel(name);  // an unknown name: the registry's message
+  return make_builtin(name, material, overrides,
+                      std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
 }
 
 std::vector<ParameterInfo> kernel_parameters(std::string_view name, const Material& material) {
-  return find(name).parameters(material);
+  return find_kernel(name).parameters(material);
 }
 
 std::string_view kernel_summary(std::string_view name) {
-  return find(name).summary;
+  return find_kernel(name).summary;
 }
 
 WallKernel make_wall_kernel(const Material& material, const KernelOverrides& overrides) {
-  auto p = WallKernel::Parameters::from_material(material);
-  apply_overrides(WallKernel::name, p, WallKernel::Parameters::fields(), overrides);
-  return WallKernel(p);
+  return make_kernel_of<WallKernel>(material, overrides);
 }
 
 std::vector<ParameterInfo> wall_parameters(const Material& material) {

@@ -1,0 +1,253 @@
+// The continuum engine: a discretisation of Eq. 16 (bsr/models.hpp) integrated by CVODE, in the
+// terms of the tap protocol (core/protocol.hpp, core::TapEngine). Beyond the protocol it keeps the
+// Eq. 17 budget (Lagrangian grid, and the Eulerian grid with the wall-kernel base): the power of
+// the non-conservative forces integrated by 3-point Gauss-Legendre over each CVODE step on the
+// step's interpolant, against E(t) - E(0); on the Eulerian grid the residual holds the fluxes'
+// numerical dissipation (docs/bsr.md).
+#pragma once
+
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tapdecay/bsr/cvode.hpp"
+#include "tapdecay/bsr/models.hpp"
+#include "tapdecay/bsr/settings.hpp"
+#include "tapdecay/core/error.hpp"
+#include "tapdecay/core/protocol.hpp"
+
+namespace tapdecay::bsr {
+
+template <class Model>
+class BsrEngine {
+ public:
+  BsrEngine(Model model, const BsrSettings& s, const Material& mat)
+      : model_(std::move(model)), s_(s), mat_(mat), opt_(s.cvode) {}
+
+  double total_mass() const { return mat_.mass * s_.n_particles; }
+  double gravity() const { return s_.gravity; }
+  double diameter() const { return mat_.diameter; }
+  double time() const { return t_; }
+  // The state the column settles in after the tap is not the relaxed one on the Eulerian grid
+  // with the mirror base (its numerical diffusion smears the free surface): the rule of the DEM's
+  // random packings then.
+  bool rest_state_moves() const {
+    return s_.rest_reference == RestReference::settled ||
+           (s_.rest_reference == RestReference::automatic &&
+            s_.discretisation == Discretisation::eulerian && s_.base == BaseTreatment::mirror);
+  }
+  const CvodeStats& relax_stats() const { return relax_stats_; }
+  const CvodeStats& tap_stats() const { return tap_stats_; }
+  double cell_width() const { return model_.cell_width(); }
+
+  // Relaxation under gravity with an extra damping -c u (relaxation only), c about the frequency
+  // of the column's slowest wave so that it settles in a few periods.
+  void relax_begin() {
+    y_ = model_.initial_state();
+    model_.configure(opt_, y_);
+    const double c_relax =
+        s_.relax_damping > 0
+            ? s_.relax_damping
+            : std::numbers::pi / (2.0 * s_.n_particles * mat_.contact_time * std::sqrt(2.0));
+    const std::size_t n = y_.size();
+    cv_ = std::make_unique<Cvode>(
+        n,
+        [this, c_relax, n](double, std::span<const double> yy, std::span<double> yd) {
+          const int rc = model_.rhs(rest_base_, yy, yd);
+          if (rc) {
+            if (cv_) cv_->set_rhs_failure_reason(model_.last_failure());
+            return rc;
+          }
+          for (std::size_t i = 1; i < n; i += 2) yd[i] -= c_relax * yy[i];
+          return 0;
+        },
+        opt_);
+    cv_->initialize(0.0, y_);
+  }
+  bool relax_chunk() {
+    if (!(relax_t_ < s_.relax_time)) return false;
+    try {
+      relax_t_ = cv_->advance(std::min(s_.relax_time, relax_t_ + 50 * mat_.contact_time), y_);
+    } catch (const SolverError& e) {
+      throw failure("relaxation", e);
+    }
+    if (const double lost = model_.mass_lost(y_); std::abs(lost) > 1e-12)
+      throw SimulationError(mass_lost_message("relaxation", relax_t_, lost, model_.grid_top()));
+    return true;
+  }
+  double relax_kinetic() const { return model_.energies(rest_base_, y_).kinetic; }
+  void relax_end(core::TapResult& r) {
+    relax_stats_ = cv_->stats();
+    cv_.reset();
+    for (std::size_t i = 1; i < y_.size(); i += 2) y_[i] = 0.0;
+    rest_ = model_.energies(rest_base_, y_);
+    r.rest_energy = rest_.total();
+    r.relaxed_height = model_.height(y_);
+    r.rest_z = model_.profile(y_);
+  }
+
+  // The tap: two segments, the tap (the base moves) and after it (the base rests); CVODE restarts
+  // at the end of the tap, where the base's velocity jumps.
+  void tap_begin(const core::Waveform& tap, core::TapResult& r) {
+    tap_ = &tap;
+    e0_ = r.e0;
+    if (tap.initial_bed_velocity() != 0.0)
+      model_.set_uniform_velocity(y_, tap.initial_bed_velocity());
+    model_.change_frame(y_, rest_base_, base_at(0.0));
+    model_.configure(opt_, y_);
+    budget_ = s_.energy_budget && !std::isnan(model_.power(base_at(0.0), y_));
+    scratch_.resize(y_.size());
+    if (budget_) residual_ = 0.0;
+    if (tap.end_time() > 0.0) segment_ends_.push_back(tap.end_time());
+    segment_ends_.push_back(s_.max_time);
+    start_segment();
+    evaluate();
+  }
+
+  bool advance(core::Advance& a) {
+    while (!(t_ < segment_ends_[segment_index_])) {
+      close_segment();
+      if (++segment_index_ == segment_ends_.size()) return false;
+      model_.change_frame(y_, base_in(0, t_), base_in(1, t_));
+      segment_ = 1;
+      start_segment();
+    }
+    // Each step is limited to a fixed horizon ahead, not to the segment's end: CVODE's first step
+    // depends on the first stop time, and with the segment's end there the result of a run
+    // depended on protocol.max_time (docs/performance.md).
+    constexpr double step_horizon = 0.25;  // s
+    const double limit = std::min(segment_ends_[segment_index_], t_ + step_horizon);
+    const auto base = [this](double t) { return base_at(t); };
+    try {
+      t_ = cv_->step(model_.frame_step_limit(t_, limit, y_, base), y_);
+    } catch (const SolverError& e) {
+      throw failure(t_ <= tap_->end_time() ? "tap" : "decay after the tap", e);
+    }
+    evaluate();
+    a = {t_, t_, false};
+    return true;
+  }
+  void finish_jump(const core::Advance&) {}
+  // The Eulerian grid starts or ends a flight: CVODE restarts from the boosted state.
+  void end_of_step() {
+    if (model_.update_frame(base_at(t_), y_)) {
+      add(tap_stats_, cv_->stats());
+      cv_->initialize(t_, y_);
+    }
+  }
+
+  core::EngineState state() const { return state_; }
+  void fill_sample(core::Sample& smp) const {
+    smp.energy = state_.energy;
+    smp.kinetic = now_.kinetic - rest_.kinetic;
+    smp.gravitational = now_.gravitational - rest_.gravitational;
+    smp.interaction = now_.interaction - rest_.interaction;
+    smp.wall = now_.wall - rest_.wall;
+    smp.elastic = smp.interaction + smp.wall;
+    smp.z_cm = z_cm_, smp.v_cm = state_.v_cm;
+    if (s_.profiles) {
+      profile_ = model_.profile(y_);
+      smp.profile = &profile_;
+      smp.grid_position = model_.grid_position(base_at(t_));
+    }
+  }
+
+  void finish(core::TapResult& r) {
+    if (cv_ && !segment_closed_) close_segment();
+    r.dissipated_work = budget_ ? work_ : std::nan("");
+    r.energy_budget_residual = residual_;
+    r.mass_lost = mass_lost_;
+    r.final_z = model_.profile(y_);
+    r.final_v = model_.velocity_profile(y_);
+    r.steps_taken = tap_stats_.steps;
+    r.relax_steps = relax_stats_.steps;
+    r.cvode_rhs_evals = tap_stats_.rhs_evals;
+    r.cvode_jac_evals = tap_stats_.jac_evals;
+    r.cvode_nonlinear_iters = tap_stats_.nonlinear_iters;
+    r.cvode_linear_iters = tap_stats_.linear_iters;
+    r.cvode_error_test_fails = tap_stats_.error_test_fails;
+  }
+
+ private:
+  static SolverError failure(const std::string& phase, const SolverError& e) {
+    return SolverError("bsr " + phase + ": " + e.what(), e.flag());
+  }
+  // The base during the tap (segment 0) and after it (segment 1); at the tap's end both are valid.
+  BaseMotion base_in(int segment, double t) const {
+    if (segment > 0 || t > tap_->end_time())
+      return BaseMotion{tap_->position(tap_->end_time() + 1.0), 0.0, 0.0, t};
+    return BaseMotion{tap_->position(t), tap_->velocity(t), tap_->acceleration(t), t};
+  }
+  BaseMotion base_at(double t) const {
+    if (!tap_) return rest_base_;
+    return base_in(segment_, t);
+  }
+
+  void start_segment() {
+    cv_ = std::make_unique<Cvode>(
+        y_.size(),
+        [this](double tt, std::span<const double> yy, std::span<double> yd) {
+          const int rc = model_.rhs(base_at(tt), yy, yd);
+          if (rc && cv_) cv_->set_rhs_failure_reason(model_.last_failure());
+          return rc;
+        },
+        opt_);
+    cv_->initialize(t_, y_);
+    segment_closed_ = false;
+  }
+  void close_segment() {
+    add(tap_stats_, cv_->stats());
+    segment_closed_ = true;
+  }
+
+  // The state after a step: the mass check, Eq. 17's work over the step, the energies.
+  void evaluate() {
+    const double lost = model_.mass_lost(y_);
+    mass_lost_ = std::max(mass_lost_, lost);
+    if (lost > s_.max_mass_lost)
+      throw SimulationError(mass_lost_message("tap", t_, lost, model_.grid_top()));
+    if (budget_ && !first_) {
+      static constexpr double gx[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+      static constexpr double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
+      const double h = cv_->last_step();
+      for (int q = 0; q < 3; ++q) {
+        const double tq = t_ - 0.5 * h * (1.0 - gx[q]);
+        cv_->interpolate(tq, scratch_);
+        work_ += 0.5 * h * gw[q] * model_.power(base_at(tq), scratch_);
+      }
+    }
+    const BaseMotion b = base_at(t_);
+    now_ = model_.energies(b, y_);
+    if (first_) e_start_ = now_.total();
+    if (budget_) residual_ = std::max(residual_, std::abs(now_.total() - e_start_ - work_) / e0_);
+    first_ = false;
+    z_cm_ = model_.z_cm(b, y_);
+    state_ = {t_, now_.total() - rest_.total(), now_.kinetic, model_.on_base(b, y_),
+              model_.v_cm(b, y_)};
+  }
+
+  Model model_;
+  BsrSettings s_;
+  Material mat_;
+  CvodeOptions opt_;
+  std::vector<double> y_, scratch_;
+  std::unique_ptr<Cvode> cv_;
+  BaseMotion rest_base_{};
+  const core::Waveform* tap_ = nullptr;
+  NodeEnergies rest_{}, now_{};
+  core::EngineState state_{};
+  double relax_t_ = 0.0, t_ = 0.0, e0_ = 0.0, z_cm_ = 0.0;
+  double work_ = 0.0, e_start_ = 0.0, residual_ = std::nan(""), mass_lost_ = 0.0;
+  bool budget_ = false, first_ = true, segment_closed_ = true;
+  int segment_ = 0;
+  std::vector<double> segment_ends_;
+  std::size_t segment_index_ = 0;
+  CvodeStats relax_stats_{}, tap_stats_{};
+  mutable std::vector<double> profile_;
+};
+
+}  // namespace tapdecay::bsr
