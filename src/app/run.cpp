@@ -9,17 +9,24 @@
 #include <fmt/format.h>
 
 #include "tapdecay/bridge/record.hpp"
-#include "tapdecay/bsr/kernels.hpp"
-#include "tapdecay/bsr/run.hpp"
+#include "tapdecay/bsr/registry.hpp"
+#include "tapdecay/bsr/settings.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/core/tap.hpp"
 #include "tapdecay/io/hdf5.hpp"
+#include "tapdecay/io/table.hpp"
 #include "tapdecay/theory/theory.hpp"
 #include "tapdecay/version.hpp"
 
 namespace tapdecay::app {
 namespace {
+
+// A with the ensemble member's relative shift (the tap.* keys).
+double case_amplitude(const core::Case& c) {
+  return c.real("tap.amplitude_over_d") * c.real("particles.diameter") *
+         (1.0 + c.real("tap.amplitude_relative_shift"));
+}
 
 std::string utc_now() {
   const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -28,12 +35,21 @@ std::string utc_now() {
   return buf;
 }
 
-// Streams the samples of a run into chunked datasets of /series (and /trajectories) while it runs.
-class SeriesWriter final : public dem::Observer {
+// What a run's /series, /trajectories and /profiles hold (docs/output.md).
+struct SeriesLayout {
+  int n = 0;                  // particles
+  bool contacts = true;       // DEM: the number of active contacts
+  bool trajectories = false;  // DEM: every particle's state at each sample
+  bool multi_column = false;  // slot2d, box3d: temperatures, collision rates, packing
+};
+
+// Streams the samples of a run, of any engine, into chunked datasets of /series while it runs;
+// per-particle rows and continuum profiles are gathered and written at the end.
+class SeriesWriter final : public core::SampleSink {
  public:
-  SeriesWriter(io::File& f, int n, bool trajectories, dem::Observer* forward,
-               bool multi_column = false)
-      : series_(f.create_group("series")),
+  SeriesWriter(io::File& f, const SeriesLayout& layout, core::SampleSink* forward)
+      : file_(f),
+        series_(f.create_group("series")),
         time_(series_, "time"),
         energy_(series_, "energy"),
         kinetic_(series_, "kinetic"),
@@ -41,13 +57,14 @@ class SeriesWriter final : public dem::Observer {
         elastic_(series_, "elastic"),
         zcm_(series_, "z_cm"),
         vcm_(series_, "v_cm"),
-        contacts_(series_, "contacts"),
-        n_(n),
+        layout_(layout),
         forward_(forward) {
-    if (trajectories) traj_ = std::make_unique<io::Group>(f.create_group("trajectories"));
-    if (multi_column) multi_ = std::make_unique<MultiColumn>(series_);
+    if (layout.contacts)
+      contacts_ = std::make_unique<io::Appender<std::int32_t>>(series_, "contacts");
+    if (layout.trajectories) traj_ = std::make_unique<io::Group>(f.create_group("trajectories"));
+    if (layout.multi_column) multi_ = std::make_unique<MultiColumn>(series_);
   }
-  void sample(const dem::Sample& s) override {
+  void sample(const core::Sample& s) override {
     time_.push(s.time);
     energy_.push(s.energy);
     kinetic_.push(s.kinetic);
@@ -55,53 +72,74 @@ class SeriesWriter final : public dem::Observer {
     elastic_.push(s.elastic);
     zcm_.push(s.z_cm);
     vcm_.push(s.v_cm);
-    contacts_.push(s.contacts);
+    if (contacts_) contacts_->push(s.contacts);
     if (traj_ && s.z) {
-      z_.insert(z_.end(), s.z->begin(), s.z->end());
-      v_.insert(v_.end(), s.v->begin(), s.v->end());
-      if (s.x) {
-        x_.insert(x_.end(), s.x->begin(), s.x->end());
-        y_.insert(y_.end(), s.y->begin(), s.y->end());
-        vx_.insert(vx_.end(), s.vx->begin(), s.vx->end());
-        vy_.insert(vy_.end(), s.vy->begin(), s.vy->end());
-      }
+      for (auto [rows, from] :
+           {std::pair{&z_, s.z}, {&v_, s.v}, {&x_, s.x}, {&y_, s.y}, {&vx_, s.vx}, {&vy_, s.vy}})
+        if (from) rows->insert(rows->end(), from->begin(), from->end());
     }
-    if (multi_) multi_->sample(s, n_);
+    if (s.profile) {
+      profile_time_.push_back(s.time);
+      grid_position_.push_back(s.grid_position);
+      profile_cols_ = s.profile->size();
+      profiles_.insert(profiles_.end(), s.profile->begin(), s.profile->end());
+    }
+    if (multi_) multi_->sample(s, layout_.n);
     if (forward_) forward_->sample(s);
   }
   void progress(double t, double e, double thr) override {
     if (forward_) forward_->progress(t, e, thr);
   }
-  void finish() {
+  // cell_width: the Eulerian cell (m), 0 for Lagrangian nodes of node_mass (kg) each.
+  void finish(double cell_width = 0.0, double node_mass = 0.0) {
     time_.flush(), energy_.flush(), kinetic_.flush(), grav_.flush(), elastic_.flush();
-    zcm_.flush(), vcm_.flush(), contacts_.flush();
+    zcm_.flush(), vcm_.flush();
+    if (contacts_) contacts_->flush();
     if (multi_) multi_->finish(series_);
     if (traj_) {
-      const std::size_t rows = z_.size() / static_cast<std::size_t>(n_);
-      traj_->write_matrix("z", rows, static_cast<std::size_t>(n_), z_);
-      traj_->write_matrix("v", rows, static_cast<std::size_t>(n_), v_);
+      const auto n = static_cast<std::size_t>(layout_.n);
+      const std::size_t rows = z_.size() / n;
       // slot2d and box3d: the lateral coordinates too, so that `tapdecay cg` can make full grids.
-      if (!x_.empty())
-        for (const auto& [name, data] :
-             {std::pair<const char*, const std::vector<double>*>{"x", &x_},
-              {"y", &y_},
-              {"vx", &vx_},
-              {"vy", &vy_}})
-          traj_->write_matrix(name, rows, static_cast<std::size_t>(n_), *data);
+      for (auto [name, data] :
+           {std::pair{"z", &z_}, {"v", &v_}, {"x", &x_}, {"y", &y_}, {"vx", &vx_}, {"vy", &vy_}})
+        if (!data->empty() || std::string_view(name) == "z" || std::string_view(name) == "v")
+          traj_->write_matrix(name, rows, n, *data);
     }
+    if (!profile_time_.empty()) write_profiles(cell_width, node_mass);
   }
 
  private:
+  // /profiles: the continuum state at each sample (docs/output.md).
+  void write_profiles(double cell_width, double node_mass) {
+    io::Group p = file_.create_group("profiles");
+    p.write("time", profile_time_);
+    const std::size_t cols = profile_cols_, rows = profile_time_.size();
+    if (cell_width > 0.0) {
+      std::vector<double> centres(cols);
+      for (std::size_t k = 0; k < cols; ++k)
+        centres[k] = (static_cast<double>(k) + 0.5) * cell_width;
+      p.write("cell_centre", centres);  // in the grid, which moves (docs/bsr.md)
+      p.write("grid_position", grid_position_);
+      p.write_matrix("rho", rows, cols, profiles_);
+    } else {
+      p.write("node_mass", std::vector<double>(cols, node_mass));
+      p.write_matrix("z", rows, cols, profiles_);
+    }
+  }
+
+  io::File& file_;
   io::Group series_;
   io::Appender<double> time_, energy_, kinetic_, grav_, elastic_, zcm_, vcm_;
-  io::Appender<std::int32_t> contacts_;
+  std::unique_ptr<io::Appender<std::int32_t>> contacts_;
   std::unique_ptr<io::Group> traj_;
   std::vector<double> z_, v_, x_, y_, vx_, vy_;
-  int n_;
-  dem::Observer* forward_;
+  std::vector<double> profile_time_, grid_position_, profiles_;
+  std::size_t profile_cols_ = 0;
+  SeriesLayout layout_;
+  core::SampleSink* forward_;
 
-  // Slot and box scenes (issue #4): temperatures, collision counts and rates, packing fraction
-  // and its z profile (docs/output.md).
+  // Slot and box scenes: temperatures, collision counts and rates, packing fraction and its z
+  // profile (docs/output.md).
   struct MultiColumn {
     explicit MultiColumn(io::Group& g)
         : tx(g, "temperature_x"),
@@ -113,7 +151,7 @@ class SeriesWriter final : public dem::Observer {
           zpp(g, "rate_pp"),
           zpw(g, "rate_pw"),
           phi(g, "packing_fraction") {}
-    void sample(const dem::Sample& s, int n) {
+    void sample(const core::Sample& s, int n) {
       tx.push(s.temperature_x), ty.push(s.temperature_y), tz.push(s.temperature_z);
       aniso.push(s.temperature_z / s.temperature_x);
       cpp.push(static_cast<double>(s.collisions_pp));
@@ -150,15 +188,15 @@ class SeriesWriter final : public dem::Observer {
 void add_theory(RunRecord& rec) {
   const theory::Tap tap{rec.frequency, rec.amplitude, rec.gravity};
   const double thr = rec.threshold;
+  const int n = static_cast<int>(rec.n_particles);
   if (rec.restitution < 1.0) {
-    rec.theory_tau_r = theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr).tau_r;
+    rec.theory_tau_r = theory::rest_time_1d(n, rec.restitution, tap, thr).tau_r;
     rec.theory_tau_r_printed =
-        theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr, theory::Variant::printed)
-            .tau_r;
+        theory::rest_time_1d(n, rec.restitution, tap, thr, theory::Variant::printed).tau_r;
     rec.theory_tau_r_launch =
         std::isfinite(rec.launch_velocity) && rec.launch_velocity > 0
-            ? theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr,
-                                   theory::Variant::self_consistent, rec.launch_velocity)
+            ? theory::rest_time_1d(n, rec.restitution, tap, thr, theory::Variant::self_consistent,
+                                   rec.launch_velocity)
                   .tau_r
             : std::nan("");
   } else {
@@ -167,25 +205,29 @@ void add_theory(RunRecord& rec) {
   }
 }
 
-RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const dem::TapResult& r) {
+// The record's fields that come from the case and from the protocol, for either engine.
+RunRecord make_record(const core::Case& c, const core::TapResult& r) {
   RunRecord rec;
+  rec.engine = c.string("scene.engine");
   rec.status = r.at_rest ? "at_rest" : "not_at_rest";
-  rec.n_particles = p.n_particles;
-  rec.restitution = p.restitution;
-  rec.wall_restitution = p.wall_restitution;
+  const double d = c.real("particles.diameter");
+  rec.n_particles = c.integer("scene.n_particles");
+  rec.restitution = c.real("contact.restitution");
+  rec.wall_restitution = c.real("contact.wall_restitution");
   rec.amplitude_over_d = c.real("tap.amplitude_over_d");
-  rec.amplitude = p.amplitude;
-  rec.frequency = p.frequency;
-  rec.diameter = p.diameter;
-  rec.mass = p.mass;
-  rec.gravity = p.gravity;
-  rec.contact_time = p.contact_time;
-  rec.dt = p.dt;
-  rec.threshold = p.protocol.rest_threshold;
+  rec.amplitude = case_amplitude(c);
+  rec.frequency = c.real("tap.frequency");
+  rec.diameter = d;
+  rec.mass = sphere_mass(d, c.real("particles.density"));
+  rec.gravity = c.real("scene.gravity");
+  rec.contact_time = c.real("contact.contact_time");
+  rec.dt = std::nan("");
+  rec.threshold = c.real("protocol.rest_threshold");
   rec.v_peak = r.v_peak;
   rec.tau_r = r.tau_r;
   rec.e0 = r.e0;
   rec.e_max = r.e_max;
+  rec.e_max_over_e0 = r.e0 > 0 ? r.e_max / r.e0 : std::nan("");
   rec.t_e_max = r.t_e_max;
   rec.launch_velocity = r.launch_velocity;
   rec.launch_time = r.launch_time;
@@ -193,67 +235,13 @@ RunRecord make_record(const core::Case& c, const dem::DemParameters& p, const de
   rec.collisions_pw = r.collisions_pw;
   rec.steps_taken = r.steps_taken;
   rec.steps_plain = r.steps_plain;
-  rec.end_time = static_cast<double>(r.steps_plain) * p.dt;
+  rec.end_time = r.final_time;
   rec.contact_steps = r.contact_steps;
   rec.relax_steps = r.relax_steps;
   add_theory(rec);
   return rec;
 }
 
-void write_record(io::Location& s, const RunRecord& r) {
-  s.attr("engine", r.engine);
-  s.attr("status", r.status);
-  if (r.engine == "bsr") {
-    s.attr("relaxed_height", r.relaxed_height);
-    s.attr("energy_budget_residual", r.energy_budget_residual);
-    s.attr("mass_lost", r.mass_lost);
-    for (auto [name, v] : std::initializer_list<std::pair<const char*, std::int64_t>>{
-             {"cvode_steps", r.cvode_steps},
-             {"cvode_rhs_evals", r.cvode_rhs_evals},
-             {"cvode_jac_evals", r.cvode_jac_evals},
-             {"cvode_nonlinear_iters", r.cvode_nonlinear_iters},
-             {"cvode_linear_iters", r.cvode_linear_iters},
-             {"cvode_error_test_fails", r.cvode_error_test_fails}})
-      s.attr(name, v);
-  }
-  s.attr("n_particles", static_cast<std::int64_t>(r.n_particles));
-  for (auto [name, v] : std::initializer_list<std::pair<const char*, double>>{
-           {"restitution", r.restitution},
-           {"wall_restitution", r.wall_restitution},
-           {"amplitude_over_d", r.amplitude_over_d},
-           {"amplitude", r.amplitude},
-           {"frequency", r.frequency},
-           {"diameter", r.diameter},
-           {"mass", r.mass},
-           {"gravity", r.gravity},
-           {"contact_time", r.contact_time},
-           {"dt", r.dt},
-           {"threshold", r.threshold},
-           {"v_peak", r.v_peak},
-           {"tau_r", r.tau_r},
-           {"e0", r.e0},
-           {"e_max", r.e_max},
-           {"t_e_max", r.t_e_max},
-           {"launch_velocity", r.launch_velocity},
-           {"launch_time", r.launch_time},
-           {"wall_time_s", r.wall_time_s},
-           {"end_time", r.end_time},
-           {"theory_tau_r", r.theory_tau_r},
-           {"theory_tau_r_printed", r.theory_tau_r_printed},
-           {"theory_tau_r_launch", r.theory_tau_r_launch}})
-    s.attr(name, v);
-  for (auto [name, v] : std::initializer_list<std::pair<const char*, std::int64_t>>{
-           {"collisions_pp", r.collisions_pp},
-           {"collisions_pw", r.collisions_pw},
-           {"steps_taken", r.steps_taken},
-           {"steps_plain", r.steps_plain},
-           {"contact_steps", r.contact_steps},
-           {"relax_steps", r.relax_steps}})
-    s.attr(name, v);
-}
-
-// Writes a run file atomically: to FILE.part, renamed when complete; nothing is left on failure.
-// `body` fills the file between the root attributes and the states common to both engines.
 template <class Body>
 void write_run_file(const std::filesystem::path& file, const core::Case& c, Body body) {
   std::filesystem::create_directories(file.parent_path().empty() ? std::filesystem::path(".")
@@ -279,16 +267,11 @@ void write_outcome(io::File& f, const RunRecord& rec, const std::vector<double>&
                    const std::vector<double>& final_z, const std::vector<double>& final_v) {
   f.attr("status", rec.status);
   io::Group s = f.create_group("summary");
-  write_record(s, rec);
+  io::write_attrs(s, rec, run_record_fields(), rec.engine);
   f.create_group("rest_state").write("z", rest_z);
   io::Group fin = f.create_group("final_state");
   fin.write("z", final_z);
   fin.write("v", final_v);
-}
-
-std::string json_number(double x) {
-  if (!std::isfinite(x)) return "null";
-  return fmt::format("{:.17g}", x);
 }
 
 }  // namespace
@@ -306,260 +289,142 @@ std::filesystem::path run_file_path(const core::Case& c) {
 
 namespace {
 
-bsr::Material bsr_material(const core::Case& c) {
-  const double d = c.real("particles.diameter");
-  return {sphere_mass(d, c.real("particles.density")), d, c.real("contact.restitution"),
-          c.real("contact.wall_restitution"), c.real("contact.contact_time")};
-}
-
-bsr::BsrSettings bsr_settings(const core::Case& c) {
-  bsr::BsrSettings s;
-  s.kernel = c.string("bsr.kernel");
-  s.kernel_overrides =
-      bsr::parse_overrides(c.string("bsr.kernel_parameters"), "bsr.kernel_parameters");
-  s.wall_overrides = bsr::parse_overrides(c.string("bsr.wall_parameters"), "bsr.wall_parameters");
-  s.discretisation = bsr::parse_discretisation(c.string("bsr.discretisation"));
-  s.reconstruction = bsr::parse_reconstruction(c.string("bsr.reconstruction"));
-  {
-    const std::string rr = c.string("bsr.rest_reference");
-    s.rest_reference = rr == "relaxed"   ? bsr::RestReference::relaxed
-                       : rr == "settled" ? bsr::RestReference::settled
-                                         : bsr::RestReference::automatic;
-  }
-  s.base = c.string("bsr.base") == "mirror" ? bsr::BaseTreatment::mirror
-                                            : bsr::BaseTreatment::wall_kernel;
-  s.grid_height = c.real("bsr.grid_height_over_d") * c.real("particles.diameter");
-  s.n_particles = static_cast<int>(c.integer("scene.n_particles"));
-  s.nodes_per_particle = static_cast<int>(c.integer("bsr.nodes_per_particle"));
-  s.gravity = c.real("scene.gravity");
-  s.cvode.method = bsr::parse_method(c.string("bsr.method"));
-  s.cvode.rtol = c.real("bsr.rtol");
-  s.cvode.atol = c.real("bsr.atol");
-  s.cvode.max_steps = 10'000'000;
-  s.relax_time = c.real("bsr.relax_time");
-  s.rest_threshold = c.real("protocol.rest_threshold");
-  s.max_time = c.real("protocol.max_time");
-  s.sample_interval = c.real("output.sample_interval");
-  s.profiles = c.boolean("output.trajectories");
-  s.energy_budget = c.boolean("bsr.energy_budget");
-  s.follow_flight = c.boolean("bsr.follow_flight");
-  return s;
-}
-
-// The continuum engine: run, then write the run file in one go (its series are kept in memory).
-RunRecord run_bsr_case(const core::Case& c, const RunOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  const bsr::Material mat = bsr_material(c);
-  const bsr::BsrSettings s = bsr_settings(c);
-  const double amplitude = c.real("tap.amplitude_over_d") * mat.diameter *
-                           (1.0 + c.real("tap.amplitude_relative_shift"));
-  const auto tap =
-      core::make_waveform(c.string("tap.waveform"), c.real("tap.frequency"), amplitude);
-  const bsr::BsrResult r = bsr::run_bsr(s, mat, *tap);
-  RunRecord rec;
-  rec.engine = "bsr";
-  rec.status = r.at_rest ? "at_rest" : "not_at_rest";
-  rec.n_particles = s.n_particles;
-  rec.restitution = mat.restitution;
-  rec.wall_restitution = mat.wall_restitution;
-  rec.amplitude_over_d = c.real("tap.amplitude_over_d");
-  rec.amplitude = amplitude;
-  rec.frequency = c.real("tap.frequency");
-  rec.diameter = mat.diameter;
-  rec.mass = mat.mass;
-  rec.gravity = s.gravity;
-  rec.contact_time = mat.contact_time;
-  rec.dt = std::nan("");
-  rec.threshold = s.rest_threshold;
-  rec.v_peak = r.v_peak;
-  rec.tau_r = r.tau_r;
-  rec.e0 = r.e0;
-  rec.e_max = r.e_max;
-  rec.t_e_max = std::nan("");
-  rec.launch_velocity = r.launch_velocity;
-  rec.launch_time = std::nan("");
-  rec.steps_taken = rec.cvode_steps = r.tap_stats.steps;
+// The continuum's own fields of the record.
+void add_continuum(RunRecord& rec, const bsr::BsrRun& run) {
+  const core::TapResult& r = run.result;
   rec.steps_plain = 0;
-  rec.end_time = r.final_time;
+  rec.cvode_steps = r.steps_taken;
   rec.relaxed_height = r.relaxed_height;
   rec.energy_budget_residual = r.energy_budget_residual;
   rec.mass_lost = r.mass_lost;
-  rec.cvode_rhs_evals = r.tap_stats.rhs_evals;
-  rec.cvode_jac_evals = r.tap_stats.jac_evals;
-  rec.cvode_nonlinear_iters = r.tap_stats.nonlinear_iters;
-  rec.cvode_linear_iters = r.tap_stats.linear_iters;
-  rec.cvode_error_test_fails = r.tap_stats.error_test_fails;
-  rec.relax_steps = r.relax_stats.steps;
-  add_theory(rec);
-  rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (options.file.empty()) return rec;
-  write_run_file(options.file, c, [&](io::File& f) {
-    io::Group g = f.create_group("series");
-    auto col = [&](auto get) {
-      std::vector<double> v;
-      for (const auto& x : r.series) v.push_back(get(x));
-      return v;
-    };
-    g.write("time", col([](const bsr::BsrSample& x) { return x.time; }));
-    g.write("energy", col([](const bsr::BsrSample& x) { return x.energy; }));
-    g.write("kinetic", col([](const bsr::BsrSample& x) { return x.kinetic; }));
-    g.write("gravitational", col([](const bsr::BsrSample& x) { return x.gravitational; }));
-    g.write("elastic", col([](const bsr::BsrSample& x) { return x.interaction + x.wall; }));
-    g.write("z_cm", col([](const bsr::BsrSample& x) { return x.z_cm; }));
-    g.write("v_cm", col([](const bsr::BsrSample& x) { return x.v_cm; }));
-    if (!r.profiles.empty()) {
-      // /profiles: the continuum state at each sample (docs/output.md).
-      io::Group p = f.create_group("profiles");
-      p.write("time", r.profile_time);
-      std::vector<double> flat;
-      for (const auto& row : r.profiles) flat.insert(flat.end(), row.begin(), row.end());
-      const std::size_t cols = r.profiles.front().size();
-      if (s.discretisation == bsr::Discretisation::eulerian) {
-        std::vector<double> centres(cols);
-        for (std::size_t k = 0; k < cols; ++k)
-          centres[k] = (static_cast<double>(k) + 0.5) * r.cell_width;
-        p.write("cell_centre", centres);  // in the grid, which moves (docs/bsr.md)
-        p.write("grid_position", r.profile_base);
-        p.write_matrix("rho", r.profiles.size(), cols, flat);
-      } else {
-        p.write("node_mass",
-                std::vector<double>(cols, mat.mass * s.n_particles / static_cast<double>(cols)));
-        p.write_matrix("z", r.profiles.size(), cols, flat);
-      }
-    }
-    write_outcome(f, rec, r.rest_z, r.final_z, r.final_u);
-  });
-  return rec;
+  rec.cvode_rhs_evals = r.cvode_rhs_evals;
+  rec.cvode_jac_evals = r.cvode_jac_evals;
+  rec.cvode_nonlinear_iters = r.cvode_nonlinear_iters;
+  rec.cvode_linear_iters = r.cvode_linear_iters;
+  rec.cvode_error_test_fails = r.cvode_error_test_fails;
+}
+
+InputError named(const char* key, const InputError& e) {
+  std::vector<std::string> p;
+  for (const auto& x : e.problems()) p.push_back(std::string(key) + ": " + x);
+  return InputError(std::move(p));
+}
+
+// Runs the prepared case's engine, its samples to `sink`; the writer (if any) is finished.
+core::TapResult run_engine(const PreparedRun& run, core::SampleSink* sink, SeriesWriter* writer,
+                           RunRecord& rec) {
+  if (run.continuum) {
+    const bsr::BsrRun br =
+        bsr::find_kernel(run.bsr.kernel).run(run.bsr, run.material, *run.tap, sink);
+    rec = make_record(run.c, br.result);
+    add_continuum(rec, br);
+    if (writer)
+      writer->finish(
+          run.bsr.discretisation == bsr::Discretisation::eulerian ? br.cell_width : 0.0,
+          run.material.mass * run.bsr.n_particles / static_cast<double>(br.result.final_z.size()));
+    return br.result;
+  }
+  const core::TapResult r = dem::run_dem(run.dem, *run.tap, sink);
+  rec = make_record(run.c, r);
+  rec.dt = run.dem.dt;
+  if (writer) writer->finish();
+  return r;
 }
 
 }  // namespace
 
-std::vector<std::string> validate_case(const core::Case& c) {
-  // bridge (issue #5): throws InputError if [coarse_grain] cannot work with the case.
-  const bool cg_unstored = bridge::cg_settings(c).enabled && !c.boolean("output.write_file");
-  if (c.string("scene.engine") == "bsr") {
+PreparedRun prepare(const core::Case& case_) {
+  PreparedRun run;
+  run.c = case_;
+  const core::Case& c = run.c;
+  // bridge: throws InputError if [coarse_grain] cannot work with the case.
+  run.cg = bridge::cg_settings(c);
+  run.continuum = c.string("scene.engine") == "bsr";
+  run.tap =
+      core::make_waveform(c.string("tap.waveform"), c.real("tap.frequency"), case_amplitude(c));
+  if (run.continuum) {
     if (c.string("scene.type") != "column1d")
       throw InputError(
           {"scene.engine = \"bsr\": the continuum engine solves the 1D column only "
            "(scene.type = \"column1d\"), not scene.type = \"" +
            c.string("scene.type") + "\""});
-    // Throw InputError for an invalid kernel, parameter or override.
-    const bsr::BsrSettings s = bsr_settings(c);
-    auto named = [](const char* key, const InputError& e) {
-      std::vector<std::string> p;
-      for (const auto& x : e.problems()) p.push_back(std::string(key) + ": " + x);
-      return InputError(std::move(p));
-    };
+    // Throws InputError for an invalid kernel, parameter or override.
+    run.bsr = bsr::case_settings(c);
+    run.material = bsr::case_material(c);
     try {
-      bsr::make_kernel(s.kernel, bsr_material(c), s.kernel_overrides);
+      bsr::find_kernel(run.bsr.kernel).validate(run.material, run.bsr.kernel_overrides);
     } catch (const InputError& e) {
       throw named("bsr.kernel_parameters", e);
     }
     try {
-      bsr::make_wall_kernel(bsr_material(c), s.wall_overrides);
+      bsr::make_wall_kernel(run.material, run.bsr.wall_overrides);
     } catch (const InputError& e) {
       throw named("bsr.wall_parameters", e);
     }
-    return {};
+    return run;
   }
-  std::vector<std::string> warnings = dem::dem_parameters(c).warnings;
-  if (cg_unstored)
-    warnings.push_back(
+  run.dem = dem::dem_parameters(c);
+  run.warnings = run.dem.warnings;
+  if (run.cg.enabled && !c.boolean("output.write_file"))
+    run.warnings.push_back(
         "coarse_grain.enabled = true with output.write_file = false: no run file, so the "
         "coarse-grained fields are not computed");
-  return warnings;
+  return run;
+}
+
+std::vector<std::string> validate_case(const core::Case& c) {
+  return prepare(c).warnings;
 }
 
 RunRecord run_case(const core::Case& c, const RunOptions& options) {
-  if (c.string("scene.engine") == "bsr") {
-    validate_case(c);
-    return run_bsr_case(c, options);
-  }
-  const dem::DemParameters p = dem::dem_parameters(c);
+  return run_case(prepare(c), options);
+}
+
+RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
+  auto seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
   RunRecord rec;
   if (options.file.empty()) {
-    const dem::TapResult r = dem::run_dem(p, options.progress);
-    rec = make_record(c, p, r);
-  } else {
-    write_run_file(options.file, c, [&](io::File& f) {
-      SeriesWriter writer(f, p.n_particles, p.protocol.trajectories, options.progress,
-                          p.scene_type != "column1d");
-      // --- bridge (issue #5): /coarse_grain when the case asks. The recorder needs z and v in
-      // every sample, so the engine hands them out; /trajectories stays as the case says.
-      const bridge::CgSettings cgs = bridge::cg_settings(c);
-      dem::DemParameters pr = p;
-      pr.protocol.trajectories = p.protocol.trajectories || cgs.enabled;
-      const auto cg_tap = core::make_waveform(p.waveform, p.frequency, p.amplitude);
-      std::optional<bridge::CgRecorder> cg;
-      if (cgs.enabled) cg.emplace(cgs, p.mass, *cg_tap, &writer);
-      const dem::TapResult r = dem::run_dem(pr, cg ? &*cg : static_cast<dem::Observer*>(&writer));
-      writer.finish();
-      if (cg) cg->finish(f);
-      // --- end bridge
-      rec = make_record(c, p, r);
-      rec.wall_time_s =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      write_outcome(f, rec, r.rest_z, r.final_z, r.final_v);
-    });
-    return rec;  // wall_time_s as stored in the file
+    run_engine(run, options.progress, nullptr, rec);
+    rec.wall_time_s = seconds();
+    return rec;
   }
-  rec.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return rec;
+  write_run_file(options.file, run.c, [&](io::File& f) {
+    SeriesLayout layout;
+    layout.n = static_cast<int>(run.c.integer("scene.n_particles"));
+    layout.contacts = !run.continuum;
+    layout.trajectories = !run.continuum && run.dem.protocol.trajectories;
+    layout.multi_column = !run.continuum && run.dem.scene_type != "column1d";
+    SeriesWriter writer(f, layout, options.progress);
+    // The bridge: /coarse_grain when the case asks. The recorder needs z and v in every sample,
+    // so the engine hands them out; /trajectories stays as the case says.
+    std::optional<bridge::CgRecorder> cg;
+    PreparedRun with_cg;
+    const PreparedRun* r = &run;
+    if (run.cg.enabled && !run.continuum) {
+      with_cg = run;
+      with_cg.dem.protocol.trajectories = true;
+      r = &with_cg;
+      cg.emplace(run.cg, run.dem.mass, *run.tap, &writer);
+    }
+    core::SampleSink* sink = cg ? static_cast<core::SampleSink*>(&*cg) : &writer;
+    const core::TapResult result = run_engine(*r, sink, &writer, rec);
+    if (cg) cg->finish(f);
+    rec.wall_time_s = seconds();
+    write_outcome(f, rec, result.rest_z, result.final_z, result.final_v);
+  });
+  return rec;  // wall_time_s as stored in the file
 }
 
 RunRecord read_run_record(const std::filesystem::path& file) {
   io::File f(file, io::File::Mode::read);
   io::Group s = f.open_group("summary");
   RunRecord r;
-  if (s.has_attr("engine")) r.engine = s.attr_string("engine");
-  r.status = s.attr_string("status");
-  if (r.engine == "bsr") {
-    r.relaxed_height = s.attr_real("relaxed_height");
-    if (s.has_attr("energy_budget_residual"))
-      r.energy_budget_residual = s.attr_real("energy_budget_residual");
-    if (s.has_attr("mass_lost")) r.mass_lost = s.attr_real("mass_lost");
-    r.cvode_steps = s.attr_integer("cvode_steps");
-    r.cvode_rhs_evals = s.attr_integer("cvode_rhs_evals");
-    r.cvode_jac_evals = s.attr_integer("cvode_jac_evals");
-    r.cvode_nonlinear_iters = s.attr_integer("cvode_nonlinear_iters");
-    r.cvode_linear_iters = s.attr_integer("cvode_linear_iters");
-    r.cvode_error_test_fails = s.attr_integer("cvode_error_test_fails");
-  }
-  r.n_particles = static_cast<int>(s.attr_integer("n_particles"));
-  auto d = [&](const char* name) { return s.attr_real(name); };
-  auto i = [&](const char* name) { return s.attr_integer(name); };
-  r.restitution = d("restitution");
-  r.wall_restitution = d("wall_restitution");
-  r.amplitude_over_d = d("amplitude_over_d");
-  r.amplitude = d("amplitude");
-  r.frequency = d("frequency");
-  r.diameter = d("diameter");
-  r.mass = d("mass");
-  r.gravity = d("gravity");
-  r.contact_time = d("contact_time");
-  r.dt = d("dt");
-  r.threshold = d("threshold");
-  r.v_peak = d("v_peak");
-  r.tau_r = d("tau_r");
-  r.e0 = d("e0");
-  r.e_max = d("e_max");
-  r.t_e_max = d("t_e_max");
-  r.launch_velocity = d("launch_velocity");
-  r.launch_time = d("launch_time");
-  r.wall_time_s = d("wall_time_s");
+  io::read_attrs(s, r, run_record_fields());
   // Files written before end_time was recorded: the DEM's plain steps times dt.
-  r.end_time = s.has_attr("end_time") ? d("end_time")
-                                      : static_cast<double>(s.attr_integer("steps_plain")) * r.dt;
-  r.theory_tau_r = d("theory_tau_r");
-  r.theory_tau_r_printed = d("theory_tau_r_printed");
-  r.theory_tau_r_launch = d("theory_tau_r_launch");
-  r.collisions_pp = i("collisions_pp");
-  r.collisions_pw = i("collisions_pw");
-  r.steps_taken = i("steps_taken");
-  r.steps_plain = i("steps_plain");
-  r.contact_steps = i("contact_steps");
-  r.relax_steps = i("relax_steps");
+  if (!s.has_attr("end_time")) r.end_time = static_cast<double>(r.steps_plain) * r.dt;
   return r;
 }
 
@@ -570,25 +435,7 @@ std::string read_case_text(const std::filesystem::path& file) {
 
 void write_summary_json(const std::filesystem::path& file, const RunRecord& r) {
   std::ofstream out(file);
-  out << "{\n"
-      << "  \"status\": \"" << r.status << "\",\n"
-      << "  \"n_particles\": " << r.n_particles << ",\n"
-      << "  \"restitution\": " << json_number(r.restitution) << ",\n"
-      << "  \"amplitude_over_d\": " << json_number(r.amplitude_over_d) << ",\n"
-      << "  \"tau_r\": " << json_number(r.tau_r) << ",\n"
-      << "  \"theory_tau_r\": " << json_number(r.theory_tau_r) << ",\n"
-      << "  \"theory_tau_r_printed\": " << json_number(r.theory_tau_r_printed) << ",\n"
-      << "  \"theory_tau_r_launch\": " << json_number(r.theory_tau_r_launch) << ",\n"
-      << "  \"v_peak\": " << json_number(r.v_peak) << ",\n"
-      << "  \"launch_velocity\": " << json_number(r.launch_velocity) << ",\n"
-      << "  \"e0\": " << json_number(r.e0) << ",\n"
-      << "  \"e_max\": " << json_number(r.e_max) << ",\n"
-      << "  \"collisions_pp\": " << r.collisions_pp << ",\n"
-      << "  \"collisions_pw\": " << r.collisions_pw << ",\n"
-      << "  \"steps_taken\": " << r.steps_taken << ",\n"
-      << "  \"steps_plain\": " << r.steps_plain << ",\n"
-      << "  \"wall_time_s\": " << json_number(r.wall_time_s) << "\n"
-      << "}\n";
+  out << io::json_object(r, run_record_fields());
 }
 
 std::string format_summary(const RunRecord& r) {
@@ -611,7 +458,7 @@ std::string format_summary(const RunRecord& r) {
                    r.launch_velocity / r.v_peak, r.v_peak, r.e_max / r.e0);
   if (r.engine == "bsr") {
     s += fmt::format("relaxed column height = {:.4f} N d\n",
-                     r.relaxed_height / (r.n_particles * r.diameter));
+                     r.relaxed_height / (static_cast<double>(r.n_particles) * r.diameter));
     if (!std::isnan(r.energy_budget_residual))
       s += fmt::format("energy budget (Eq. 17): max |E(t) - E(0) - W(t)| = {:.3g} E0\n",
                        r.energy_budget_residual);

@@ -1,6 +1,7 @@
 #include "tapdecay/app/sweep.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <fstream>
@@ -103,7 +104,7 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
     pt.launch_velocity_std = stdev(launches);
     pt.e_max_over_e0_mean = mean(emax);
     if (any) {
-      pt.n_particles = any->n_particles;
+      pt.n_particles = static_cast<double>(any->n_particles);
       pt.restitution = any->restitution;
       pt.amplitude_over_d = any->amplitude_over_d;
       pt.frequency = any->frequency;
@@ -295,6 +296,144 @@ std::string format_fits(const SweepFits& fits) {
 
 namespace {
 
+using io::attrs, io::column, io::csv;
+using P = SweepPointRow;
+using PF = io::Field<SweepPointRow>;
+using FR = SweepFitRow;
+using FF = io::Field<SweepFitRow>;
+constexpr unsigned table_csv = column | csv;
+
+const std::array kPointFields{
+    PF{"n_particles", &P::n_particles, table_csv, "", "N"},
+    PF{"restitution", &P::restitution, table_csv, "", "eps"},
+    PF{"amplitude_over_d", &P::amplitude_over_d, table_csv, "", "A/d"},
+    PF{"n_members", &P::n_members, table_csv, "", "ensemble members"},
+    PF{"n_at_rest", &P::n_at_rest, table_csv, "", "members at rest"},
+    PF{"tau_r_mean", &P::tau_r_mean, table_csv, "s", "mean tau_r of the members at rest"},
+    PF{"tau_r_std", &P::tau_r_std, table_csv, "s", "their standard deviation"},
+    PF{"tau_r_sem", &P::tau_r_sem, table_csv, "s", "the standard error of the mean"},
+    PF{"launch_velocity_mean", &P::launch_velocity_mean, table_csv, "m/s", "mean launch speed"},
+    PF{"v_peak", &P::v_peak, table_csv, "m/s", "peak base speed"},
+    PF{"e_max_over_e0_mean", &P::e_max_over_e0_mean, table_csv, "", "mean E_max/E0"},
+    PF{"theory_tau_r", &P::theory_tau_r, table_csv, "s", "Eq. 5 at v_peak"},
+    PF{"theory_tau_r_printed", &P::theory_tau_r_printed, table_csv, "s", "as printed"},
+    PF{"theory_tau_r_launch", &P::theory_tau_r_launch, table_csv, "s",
+       "with the mean launch speed"},
+    PF{"frequency", &P::frequency, column, "Hz", "f"},
+    PF{"diameter", &P::diameter, column, "m", "d"},
+    PF{"gravity", &P::gravity, column, "m/s^2", "g"},
+    PF{"threshold", &P::threshold, column, "", "E_r/E0"},
+    PF{"launch_velocity_std", &P::launch_velocity_std, column, "m/s", "spread of the launch"},
+    PF{"theory_alpha", &P::theory_alpha, column, "s", "Eq. 12's alpha at v_peak"},
+    PF{"theory_gamma", &P::theory_gamma, column, "s", "Eq. 7's gamma at v_peak"},
+    PF{"theory_alpha_launch", &P::theory_alpha_launch, column, "s", "alpha with the launch speed"},
+    PF{"theory_gamma_launch", &P::theory_gamma_launch, column, "s", "gamma with the launch speed"},
+};
+
+const std::array kFitFields{
+    FF{"set", &FR::set, column, "", "data set: the points sharing every swept value but N"},
+    FF{"n_points", &FR::n_points, column, "", "points in the fit"},
+    FF{"converged", &FR::converged, column, "", "1: the Eq. 5 fit converged"},
+    FF{"label", &FR::label, column, "", "the set's swept values"},
+    FF{"restitution", &FR::restitution, column, "", "eps"},
+    FF{"amplitude_over_d", &FR::amplitude_over_d, column, "", "A/d"},
+    FF{"alpha", &FR::alpha, column, "s", "Eq. 5's alpha"},
+    FF{"alpha_err", &FR::alpha_err, column, "s", "its standard error"},
+    FF{"beta", &FR::beta, column, "", "Eq. 5's beta"},
+    FF{"beta_err", &FR::beta_err, column, "", "its standard error"},
+    FF{"gamma", &FR::gamma, column, "s", "Eq. 5's gamma"},
+    FF{"gamma_err", &FR::gamma_err, column, "s", "its standard error"},
+    FF{"reduced_chi2", &FR::reduced_chi2, column, "", "chi^2 per degree of freedom"},
+    FF{"gamma_theory", &FR::gamma_theory, column, "s", "gamma held at Eq. 7 (v_peak)"},
+    FF{"beta_gamma_theory", &FR::beta_gamma_theory, column, "", "beta with that gamma"},
+    FF{"beta_gamma_theory_err", &FR::beta_gamma_theory_err, column, "", "its standard error"},
+    FF{"gamma_launch", &FR::gamma_launch, column, "s", "gamma held at 2 v_launch/g"},
+    FF{"beta_gamma_launch", &FR::beta_gamma_launch, column, "", "beta with that gamma"},
+    FF{"beta_gamma_launch_err", &FR::beta_gamma_launch_err, column, "", "its standard error"},
+};
+
+template <class Row>
+std::vector<const Row*> pointers(const std::vector<Row>& rows) {
+  std::vector<const Row*> out;
+  for (const auto& r : rows) out.push_back(&r);
+  return out;
+}
+
+// /runs: the row's place in the sweep, its swept values, then the run record's table columns.
+void write_runs(io::File& f, const SweepResult& res) {
+  io::Group runs = f.create_group("runs");
+  std::vector<std::int64_t> point, member;
+  std::vector<std::string> files;
+  std::vector<const RunRecord*> records;
+  for (const auto& r : res.runs) {
+    point.push_back(static_cast<std::int64_t>(r.point));
+    member.push_back(static_cast<std::int64_t>(r.member));
+    files.push_back(r.file.string());
+    records.push_back(&r.record);
+  }
+  runs.write("point", point);
+  runs.write("member", member);
+  runs.write("file", files);
+  for (std::size_t k = 0; k < res.keys.size(); ++k) {
+    std::vector<double> v;
+    for (const auto& r : res.runs) v.push_back(as_number(r.swept[k]));
+    runs.write(res.keys[k], v);
+  }
+  io::write_columns(runs, records, run_record_fields());
+}
+
+void write_points(io::File& f, const SweepResult& res) {
+  io::Group pts = f.create_group("points");
+  std::vector<std::int64_t> point, set;
+  for (const auto& p : res.points) point.push_back(p.point), set.push_back(p.set);
+  pts.write("point", point);
+  pts.write("set", set);
+  for (std::size_t k = 0; k < res.keys.size(); ++k)
+    if (res.keys[k] != kNKey) {
+      std::vector<double> v;
+      for (const auto& p : res.points) v.push_back(as_number(p.swept[k]));
+      pts.write(res.keys[k], v);
+    }
+  io::write_columns(pts, pointers(res.points), sweep_point_fields());
+}
+
+void write_fits(io::File& f, const SweepFits& fits) {
+  io::Group g = f.create_group("fits");
+  io::write_columns(g, pointers(fits.sets), sweep_fit_fields());
+  for (auto [name, v] : {std::pair{"beta_gamma_theory_mean", fits.beta_gamma_theory_mean},
+                         {"beta_gamma_theory_sem", fits.beta_gamma_theory_sem},
+                         {"beta_gamma_launch_mean", fits.beta_gamma_launch_mean},
+                         {"beta_gamma_launch_sem", fits.beta_gamma_launch_sem},
+                         {"beta_mean", fits.beta_mean},
+                         {"beta_sem", fits.beta_sem},
+                         {"beta_joint", fits.beta_joint},
+                         {"beta_joint_err", fits.beta_joint_err},
+                         {"paper_beta", 0.84},
+                         {"paper_beta_err", 0.01}})
+    g.attr(name, v);
+  g.attr("n_sets", static_cast<std::int64_t>(fits.sets.size()));
+}
+
+// results.csv (one line per point) and runs.csv (one per run).
+void write_csv(const std::filesystem::path& folder, const SweepResult& res) {
+  std::ofstream out(folder / "results.csv");
+  out << "point,set";
+  for (const auto& k : res.keys)
+    if (k != kNKey) out << "," << k;
+  out << "," << io::csv_header(sweep_point_fields()) << "\n";
+  for (const auto& p : res.points) {
+    out << p.point << "," << p.set;
+    for (std::size_t k = 0; k < res.keys.size(); ++k)
+      if (res.keys[k] != kNKey) out << "," << csv_number(as_number(p.swept[k]));
+    out << "," << io::csv_line(p, sweep_point_fields()) << "\n";
+  }
+  std::ofstream runs(folder / "runs.csv");
+  runs << "point,member," << io::csv_header(run_record_fields()) << ",file\n";
+  for (const auto& r : res.runs)
+    runs << r.point << "," << r.member << "," << io::csv_line(r.record, run_record_fields()) << ","
+         << r.file.string() << "\n";
+}
+
 void write_results(const std::filesystem::path& folder, const core::Case& c,
                    const SweepResult& res) {
   const auto file = folder / "results.h5";
@@ -306,183 +445,22 @@ void write_results(const std::filesystem::path& folder, const core::Case& c,
     for (const auto& k : res.keys) keys += (keys.empty() ? "" : ",") + k;
     f.attr("swept_keys", keys);
     f.attr("tapdecay_version", std::string(kVersion));
-
-    io::Group runs = f.create_group("runs");
-    auto col = [&](auto get) {
-      std::vector<double> v;
-      for (const auto& r : res.runs) v.push_back(get(r));
-      return v;
-    };
-    auto icol = [&](auto get) {
-      std::vector<std::int64_t> v;
-      for (const auto& r : res.runs) v.push_back(static_cast<std::int64_t>(get(r)));
-      return v;
-    };
-    runs.write("point", icol([](const SweepRunRow& r) { return r.point; }));
-    runs.write("member", icol([](const SweepRunRow& r) { return r.member; }));
-    std::vector<std::string> status, message, files;
-    for (const auto& r : res.runs) {
-      status.push_back(r.record.status);
-      message.push_back(r.record.message);
-      files.push_back(r.file.string());
-    }
-    runs.write("status", status);
-    runs.write("message", message);
-    runs.write("file", files);
-    for (std::size_t k = 0; k < res.keys.size(); ++k)
-      runs.write(res.keys[k], col([&](const SweepRunRow& r) { return as_number(r.swept[k]); }));
-#define TD_RUN_COLUMN(name) \
-  runs.write(#name, col([](const SweepRunRow& r) { return double(r.record.name); }))
-    TD_RUN_COLUMN(n_particles);
-    TD_RUN_COLUMN(restitution);
-    TD_RUN_COLUMN(amplitude_over_d);
-    TD_RUN_COLUMN(frequency);
-    TD_RUN_COLUMN(diameter);
-    TD_RUN_COLUMN(gravity);
-    TD_RUN_COLUMN(threshold);
-    TD_RUN_COLUMN(v_peak);
-    TD_RUN_COLUMN(tau_r);
-    TD_RUN_COLUMN(launch_velocity);
-    TD_RUN_COLUMN(e0);
-    TD_RUN_COLUMN(e_max);
-    TD_RUN_COLUMN(wall_time_s);
-#undef TD_RUN_COLUMN
-    runs.write("collisions_pp", icol([](const SweepRunRow& r) { return r.record.collisions_pp; }));
-    runs.write("collisions_pw", icol([](const SweepRunRow& r) { return r.record.collisions_pw; }));
-    runs.write("steps_taken", icol([](const SweepRunRow& r) { return r.record.steps_taken; }));
-    runs.write("steps_plain", icol([](const SweepRunRow& r) { return r.record.steps_plain; }));
-    runs.write("contact_steps", icol([](const SweepRunRow& r) { return r.record.contact_steps; }));
-
-    io::Group pts = f.create_group("points");
-    auto pcol = [&](auto get) {
-      std::vector<double> v;
-      for (const auto& p : res.points) v.push_back(get(p));
-      return v;
-    };
-    auto picol = [&](auto get) {
-      std::vector<std::int64_t> v;
-      for (const auto& p : res.points) v.push_back(static_cast<std::int64_t>(get(p)));
-      return v;
-    };
-    pts.write("point", picol([](const SweepPointRow& p) { return p.point; }));
-    pts.write("set", picol([](const SweepPointRow& p) { return p.set; }));
-    pts.write("n_members", picol([](const SweepPointRow& p) { return p.n_members; }));
-    pts.write("n_at_rest", picol([](const SweepPointRow& p) { return p.n_at_rest; }));
-    for (std::size_t k = 0; k < res.keys.size(); ++k)
-      if (res.keys[k] != kNKey)
-        pts.write(res.keys[k], pcol([&](const SweepPointRow& p) { return as_number(p.swept[k]); }));
-#define TD_POINT_COLUMN(name) pts.write(#name, pcol([](const SweepPointRow& p) { return p.name; }))
-    TD_POINT_COLUMN(n_particles);
-    TD_POINT_COLUMN(restitution);
-    TD_POINT_COLUMN(amplitude_over_d);
-    TD_POINT_COLUMN(frequency);
-    TD_POINT_COLUMN(diameter);
-    TD_POINT_COLUMN(gravity);
-    TD_POINT_COLUMN(threshold);
-    TD_POINT_COLUMN(v_peak);
-    TD_POINT_COLUMN(tau_r_mean);
-    TD_POINT_COLUMN(tau_r_std);
-    TD_POINT_COLUMN(tau_r_sem);
-    TD_POINT_COLUMN(launch_velocity_mean);
-    TD_POINT_COLUMN(launch_velocity_std);
-    TD_POINT_COLUMN(e_max_over_e0_mean);
-    TD_POINT_COLUMN(theory_alpha);
-    TD_POINT_COLUMN(theory_gamma);
-    TD_POINT_COLUMN(theory_tau_r);
-    TD_POINT_COLUMN(theory_tau_r_printed);
-    TD_POINT_COLUMN(theory_alpha_launch);
-    TD_POINT_COLUMN(theory_gamma_launch);
-    TD_POINT_COLUMN(theory_tau_r_launch);
-#undef TD_POINT_COLUMN
-
-    if (!res.fits.sets.empty()) {
-      io::Group fits = f.create_group("fits");
-      const auto& s = res.fits.sets;
-      auto fcol = [&](auto get) {
-        std::vector<double> v;
-        for (const auto& r : s) v.push_back(get(r));
-        return v;
-      };
-      std::vector<std::int64_t> set, npts, conv;
-      std::vector<std::string> labels;
-      for (const auto& r : s) {
-        set.push_back(static_cast<std::int64_t>(r.set));
-        npts.push_back(r.n_points);
-        conv.push_back(r.converged);
-        labels.push_back(r.label);
-      }
-      fits.write("set", set);
-      fits.write("n_points", npts);
-      fits.write("converged", conv);
-      fits.write("label", labels);
-#define TD_FIT_COLUMN(name) fits.write(#name, fcol([](const SweepFitRow& r) { return r.name; }))
-      TD_FIT_COLUMN(restitution);
-      TD_FIT_COLUMN(amplitude_over_d);
-      TD_FIT_COLUMN(alpha);
-      TD_FIT_COLUMN(alpha_err);
-      TD_FIT_COLUMN(beta);
-      TD_FIT_COLUMN(beta_err);
-      TD_FIT_COLUMN(gamma);
-      TD_FIT_COLUMN(gamma_err);
-      TD_FIT_COLUMN(reduced_chi2);
-      TD_FIT_COLUMN(gamma_theory);
-      TD_FIT_COLUMN(beta_gamma_theory);
-      TD_FIT_COLUMN(beta_gamma_theory_err);
-      TD_FIT_COLUMN(gamma_launch);
-      TD_FIT_COLUMN(beta_gamma_launch);
-      TD_FIT_COLUMN(beta_gamma_launch_err);
-#undef TD_FIT_COLUMN
-      fits.attr("beta_gamma_theory_mean", res.fits.beta_gamma_theory_mean);
-      fits.attr("beta_gamma_theory_sem", res.fits.beta_gamma_theory_sem);
-      fits.attr("beta_gamma_launch_mean", res.fits.beta_gamma_launch_mean);
-      fits.attr("beta_gamma_launch_sem", res.fits.beta_gamma_launch_sem);
-      fits.attr("beta_mean", res.fits.beta_mean);
-      fits.attr("beta_sem", res.fits.beta_sem);
-      fits.attr("beta_joint", res.fits.beta_joint);
-      fits.attr("beta_joint_err", res.fits.beta_joint_err);
-      fits.attr("paper_beta", 0.84);
-      fits.attr("paper_beta_err", 0.01);
-      fits.attr("n_sets", static_cast<std::int64_t>(s.size()));
-    }
+    write_runs(f, res);
+    write_points(f, res);
+    if (!res.fits.sets.empty()) write_fits(f, res.fits);
   }
   std::filesystem::rename(part, file);
-
-  std::ofstream csv(folder / "results.csv");
-  csv << "point,set";
-  for (const auto& k : res.keys)
-    if (k != kNKey) csv << "," << k;
-  csv << ",n_particles,restitution,amplitude_over_d,n_members,n_at_rest,tau_r_mean,tau_r_std,"
-         "tau_r_sem,launch_velocity_mean,v_peak,e_max_over_e0_mean,theory_tau_r,"
-         "theory_tau_r_printed,theory_tau_r_launch\n";
-  for (const auto& p : res.points) {
-    csv << p.point << "," << p.set;
-    for (std::size_t k = 0; k < res.keys.size(); ++k)
-      if (res.keys[k] != kNKey) csv << "," << csv_number(as_number(p.swept[k]));
-    for (double x : {p.n_particles, p.restitution, p.amplitude_over_d}) csv << "," << csv_number(x);
-    csv << "," << p.n_members << "," << p.n_at_rest;
-    for (double x :
-         {p.tau_r_mean, p.tau_r_std, p.tau_r_sem, p.launch_velocity_mean, p.v_peak,
-          p.e_max_over_e0_mean, p.theory_tau_r, p.theory_tau_r_printed, p.theory_tau_r_launch})
-      csv << "," << csv_number(x);
-    csv << "\n";
-  }
-  std::ofstream rcsv(folder / "runs.csv");
-  rcsv << "point,member,status,n_particles,restitution,amplitude_over_d,tau_r,launch_velocity,"
-          "v_peak,e_max_over_e0,collisions_pp,collisions_pw,steps_taken,steps_plain,wall_time_s,"
-          "file,message\n";
-  for (const auto& r : res.runs) {
-    const auto& x = r.record;
-    rcsv << r.point << "," << r.member << "," << x.status << "," << x.n_particles << ","
-         << csv_number(x.restitution) << "," << csv_number(x.amplitude_over_d) << ","
-         << csv_number(x.tau_r) << "," << csv_number(x.launch_velocity) << ","
-         << csv_number(x.v_peak) << "," << csv_number(x.e0 > 0 ? x.e_max / x.e0 : std::nan(""))
-         << "," << x.collisions_pp << "," << x.collisions_pw << "," << x.steps_taken << ","
-         << x.steps_plain << "," << csv_number(x.wall_time_s) << "," << r.file.string() << ",\""
-         << x.message << "\"\n";
-  }
+  write_csv(folder, res);
 }
 
 }  // namespace
+
+std::span<const io::Field<SweepPointRow>> sweep_point_fields() {
+  return kPointFields;
+}
+std::span<const io::Field<SweepFitRow>> sweep_fit_fields() {
+  return kFitFields;
+}
 
 SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   const auto start = std::chrono::steady_clock::now();

@@ -110,9 +110,12 @@ Scene make_scene(const DemParameters& p) {
 }
 
 TapResult run_dem(const DemParameters& p, Observer* observer) {
+  return run_dem(p, *make_waveform(p.waveform, p.frequency, p.amplitude), observer);
+}
+
+TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink* sink) {
   Scene scene = make_scene(p);
-  const auto tap = make_waveform(p.waveform, p.frequency, p.amplitude);
-  return std::visit([&](auto& s) { return run_tap(s, *tap, p.protocol, observer); }, scene);
+  return std::visit([&](auto& s) { return run_tap(s, tap, p.protocol, sink); }, scene);
 }
 
 }  // namespace tapdecay::dem

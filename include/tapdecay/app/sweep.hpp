@@ -4,12 +4,15 @@
 // fitted per data set.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/core/case.hpp"
+#include "tapdecay/io/table.hpp"
 
 namespace tapdecay::app {
 
@@ -28,9 +31,9 @@ struct SweepRunRow {
 };
 
 struct SweepPointRow {
-  std::size_t point = 0, set = 0;
+  std::int64_t point = 0, set = 0;
   std::vector<core::Value> swept;
-  int n_members = 0, n_at_rest = 0;
+  std::int64_t n_members = 0, n_at_rest = 0;
   double n_particles = 0, restitution = 0, amplitude_over_d = 0, frequency = 0, diameter = 0,
          gravity = 0, threshold = 0, v_peak = 0;
   double tau_r_mean = 0, tau_r_std = 0, tau_r_sem = 0;
@@ -40,13 +43,13 @@ struct SweepPointRow {
 };
 
 struct SweepFitRow {
-  std::size_t set = 0;
+  std::int64_t set = 0;
   std::string label;
   double restitution = 0, amplitude_over_d = 0;
   double alpha = 0, alpha_err = 0, beta = 0, beta_err = 0, gamma = 0, gamma_err = 0;
   double reduced_chi2 = 0;
-  int n_points = 0;
-  bool converged = false;
+  std::int64_t n_points = 0;
+  std::int64_t converged = 0;  // 1: the Eq. 5 fit converged
   // Eq. 5 with gamma held at the theory's value (Eq. 7: launch at v_peak) and at the
   // launch-corrected 2 v_launch/g, alpha and beta free: how the paper's model fixes gamma.
   double gamma_theory = 0, beta_gamma_theory = 0, beta_gamma_theory_err = 0;
@@ -82,5 +85,10 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
 SweepFits fit_points(const std::vector<std::string>& keys,
                      const std::vector<SweepPointRow>& points);
 std::string format_fits(const SweepFits& fits);
+
+// The columns of the /points and /fits tables (and results.csv), described as data like the run
+// record (record.hpp); the swept keys' columns come first.
+std::span<const io::Field<SweepPointRow>> sweep_point_fields();
+std::span<const io::Field<SweepFitRow>> sweep_fit_fields();
 
 }  // namespace tapdecay::app

@@ -8,6 +8,7 @@
 #include "tapdecay/bsr/eulerian.hpp"
 #include "tapdecay/bsr/kernel.hpp"
 #include "tapdecay/bsr/lagrangian.hpp"
+#include "tapdecay/core/case.hpp"
 
 namespace tapdecay::bsr {
 
@@ -56,5 +57,9 @@ struct BsrSettings {
   double settle_window = 0.05;           // s, as dem::Protocol
   double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
+
+// The material and the settings of a case (its keys bsr.*, contact.*, particles.*, protocol.*).
+Material case_material(const core::Case& c);
+BsrSettings case_settings(const core::Case& c);
 
 }  // namespace tapdecay::bsr

@@ -37,7 +37,8 @@ DemParameters dem_parameters(const core::Case& c);
 using Scene = std::variant<Column1D, Box3D<false>, Box3D<true>>;
 Scene make_scene(const DemParameters& p);
 
-// Runs relaxation and tap of the case's scene.
+// Runs relaxation and tap of the case's scene (with the waveform of p, or `tap`).
 TapResult run_dem(const DemParameters& p, Observer* observer = nullptr);
+TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink* sink);
 
 }  // namespace tapdecay::dem
