@@ -286,6 +286,20 @@ void derive_temperature(Fields& f) {
   }
 }
 
+// Calls body(x) with the position of particle i and, with mirror_base, with that of its image
+// below the base (z -> 2 z_b - z; the image carries the particle's mass and velocity).
+template <class Body>
+void for_particle_and_image(const Particles& p, std::size_t i, const CgOptions& o, Body&& body) {
+  const int d = p.dim;
+  std::array<double, 3> pos{};
+  for (int a = 0; a < d; ++a) pos[a] = p.x[i * d + a];
+  body(pos);
+  if (o.boundary == Boundary::mirror_base) {
+    pos[d - 1] = 2.0 * o.base - pos[d - 1];
+    body(pos);
+  }
+}
+
 // The two passes shared by every evaluation: `visit(pos, add)` calls add(k, weight) for each
 // point k that the source at pos (a particle or its image) reaches. Pass 1 sums rho and j; pass 2
 // the kinetic stress about each point's own V (exact form, no cancellation).
@@ -294,19 +308,10 @@ Fields accumulate(const Particles& p, std::size_t n, double floor, const CgOptio
                   Visit visit) {
   const int d = p.dim;
   Fields f = empty_fields(d, n, floor);
-  std::array<double, 3> pos{};
-  auto for_sources = [&](std::size_t i, auto&& body) {
-    for (int a = 0; a < d; ++a) pos[a] = p.x[i * d + a];
-    body(pos);
-    if (o.boundary == Boundary::mirror_base) {
-      pos[d - 1] = 2.0 * o.base - pos[d - 1];
-      body(pos);
-    }
-  };
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double m = p.m[i];
     const double* v = &p.v[i * d];
-    for_sources(i, [&](const std::array<double, 3>& x) {
+    for_particle_and_image(p, i, o, [&](const std::array<double, 3>& x) {
       visit(x, [&](std::size_t k, double w) {
         f.density[k] += m * w;
         for (int a = 0; a < d; ++a) f.momentum[k * d + a] += m * v[a] * w;
@@ -317,7 +322,7 @@ Fields accumulate(const Particles& p, std::size_t n, double floor, const CgOptio
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double m = p.m[i];
     const double* v = &p.v[i * d];
-    for_sources(i, [&](const std::array<double, 3>& x) {
+    for_particle_and_image(p, i, o, [&](const std::array<double, 3>& x) {
       visit(x, [&](std::size_t k, double w) {
         const double* V = &f.velocity[k * d];
         for (int a = 0; a < d; ++a)
@@ -448,34 +453,34 @@ std::mutex& fftw_planner_mutex() {
   return m;
 }
 
-}  // namespace
+// The zero-padded box of the FFT path: P = K + 1 nodes per side, K = ceil(c/h), so that outputs
+// never see the circular wrap, and a source whose cloud-in-cell nodes fall outside the padded box
+// is farther than c from every output node (docs/bridge.md, "The FFT path and its error bound").
+struct FftBox {
+  int dim = 1;
+  std::array<long, 3> reach{0, 0, 0}, pad{0, 0, 0}, len{1, 1, 1};  // K, P, padded node counts
+  std::size_t total = 0;                                           // real values
+  std::size_t ctotal = 0;  // complex values of the r2c transform (the last axis len/2 + 1)
 
-Fields grid_fields_fft(const Particles& p, const Kernel& k, const UniformGrid& g,
-                       const CgOptions& o) {
-  check_particles(p, k.dim());
-  check_grid(k, g);
-  const int d = p.dim;
-  const double c = k.cutoff();
-  const bool mirror = o.boundary == Boundary::mirror_base;
-  const double floor = default_floor(p, k(0.0), o);
-
-  // Padding P = K + 1 nodes per side, K = ceil(c/h): outputs never see the circular wrap, and a
-  // source whose cloud-in-cell nodes fall outside the padded box is farther than c from every
-  // output node (docs/bridge.md).
-  std::array<long, 3> kk{0, 0, 0}, pad{0, 0, 0}, len{1, 1, 1};
-  for (int a = 0; a < d; ++a) {
-    kk[a] = static_cast<long>(std::ceil(c / g.spacing[a]));
-    pad[a] = kk[a] + 1;
-    len[a] = static_cast<long>(g.count[a]) + 2 * pad[a];
+  FftBox(const Kernel& k, const UniformGrid& g) : dim(g.dim) {
+    for (int a = 0; a < dim; ++a) {
+      reach[a] = static_cast<long>(std::ceil(k.cutoff() / g.spacing[a]));
+      pad[a] = reach[a] + 1;
+      len[a] = static_cast<long>(g.count[a]) + 2 * pad[a];
+    }
+    total = static_cast<std::size_t>(len[0] * len[1] * len[2]);
+    const long half = len[dim - 1] / 2 + 1;
+    ctotal = total / static_cast<std::size_t>(len[dim - 1]) * half;
   }
-  const std::size_t total = static_cast<std::size_t>(len[0] * len[1] * len[2]);
-  const long half = len[d - 1] / 2 + 1;  // r2c: the last axis holds len/2 + 1 complex values
-  const std::size_t ctotal = total / static_cast<std::size_t>(len[d - 1]) * half;
-  auto flat = [&](long i0, long i1, long i2) {
+  std::size_t flat(long i0, long i1, long i2) const {
     return static_cast<std::size_t>((i0 * len[1] + i1) * len[2] + i2);
-  };
+  }
+};
 
-  // The sources (particles and images) with velocities relative to the mean velocity.
+// The mass-weighted mean velocity of all particles: the FFT path deposits velocities relative to
+// it, which keeps sigma = S - j j/rho free of the cancellation of a fast bed.
+std::vector<double> mean_velocity(const Particles& p) {
+  const int d = p.dim;
   std::vector<double> vref(d, 0.0);
   double mtot = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -483,50 +488,75 @@ Fields grid_fields_fft(const Particles& p, const Kernel& k, const UniformGrid& g
     for (int a = 0; a < d; ++a) vref[a] += p.m[i] * p.v[i * d + a];
   }
   for (int a = 0; a < d; ++a) vref[a] = mtot > 0 ? vref[a] / mtot : 0.0;
+  return vref;
+}
 
-  const int n_sym = d * (d + 1) / 2;
-  const int n_fields = 1 + d + n_sym;  // mass, momentum', second moment' (upper triangle)
-  std::vector<std::vector<double>> dep(n_fields, std::vector<double>(total, 0.0));
-  std::vector<double> q(n_fields);
-  auto deposit = [&](const double* x, const double* v, double m) {
-    q[0] = m;
-    for (int a = 0; a < d; ++a) q[1 + a] = m * (v[a] - vref[a]);
-    int s = 1 + d;
-    for (int a = 0; a < d; ++a)
-      for (int b = a; b < d; ++b) q[s++] = m * (v[a] - vref[a]) * (v[b] - vref[b]);
-    std::array<long, 3> base{0, 0, 0};
-    std::array<double, 3> frac{0, 0, 0};
-    for (int a = 0; a < d; ++a) {
-      const double t = (x[a] - g.origin[a]) / g.spacing[a] + static_cast<double>(pad[a]);
-      const double fl = std::floor(t);
-      if (fl < 0.0 || fl + 1.0 > static_cast<double>(len[a] - 1)) return;
-      base[a] = static_cast<long>(fl);
-      frac[a] = t - fl;
-    }
-    for (int corner = 0; corner < (1 << d); ++corner) {
-      std::array<long, 3> idx{0, 0, 0};
-      double w = 1.0;
-      for (int a = 0; a < d; ++a) {
-        const int up = (corner >> a) & 1;
-        idx[a] = base[a] + up;
-        w *= up ? frac[a] : 1.0 - frac[a];
-      }
-      const std::size_t f = flat(idx[0], idx[1], idx[2]);
-      for (int s2 = 0; s2 < n_fields; ++s2) dep[s2][f] += w * q[s2];
-    }
-  };
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    std::array<double, 3> x{};
-    for (int a = 0; a < d; ++a) x[a] = p.x[i * d + a];
-    deposit(x.data(), &p.v[i * d], p.m[i]);
-    if (mirror) {
-      x[d - 1] = 2.0 * o.base - x[d - 1];
-      deposit(x.data(), &p.v[i * d], p.m[i]);
-    }
+// The moments a source deposits: mass, momentum' and second moment' (upper triangle), the primes
+// relative to vref; 1 + D + D (D + 1)/2 values.
+int moment_count(int d) {
+  return 1 + d + d * (d + 1) / 2;
+}
+
+void source_moments(const double* v, double m, const std::vector<double>& vref,
+                    std::vector<double>& q) {
+  const int d = static_cast<int>(vref.size());
+  q[0] = m;
+  for (int a = 0; a < d; ++a) q[1 + a] = m * (v[a] - vref[a]);
+  int s = 1 + d;
+  for (int a = 0; a < d; ++a)
+    for (int b = a; b < d; ++b) q[s++] = m * (v[a] - vref[a]) * (v[b] - vref[b]);
+}
+
+// Adds q at x to the 2^D nodes around it with multilinear (cloud-in-cell) weights; a source
+// whose nodes fall outside the padded box is dropped (exact, FftBox).
+void deposit_cloud_in_cell(std::vector<std::vector<double>>& dep, const FftBox& box,
+                           const UniformGrid& g, const double* x, const std::vector<double>& q) {
+  const int d = box.dim;
+  std::array<long, 3> base{0, 0, 0};
+  std::array<double, 3> frac{0, 0, 0};
+  for (int a = 0; a < d; ++a) {
+    const double t = (x[a] - g.origin[a]) / g.spacing[a] + static_cast<double>(box.pad[a]);
+    const double fl = std::floor(t);
+    if (fl < 0.0 || fl + 1.0 > static_cast<double>(box.len[a] - 1)) return;
+    base[a] = static_cast<long>(fl);
+    frac[a] = t - fl;
   }
+  for (int corner = 0; corner < (1 << d); ++corner) {
+    std::array<long, 3> idx{0, 0, 0};
+    double w = 1.0;
+    for (int a = 0; a < d; ++a) {
+      const int up = (corner >> a) & 1;
+      idx[a] = base[a] + up;
+      w *= up ? frac[a] : 1.0 - frac[a];
+    }
+    const std::size_t f = box.flat(idx[0], idx[1], idx[2]);
+    for (std::size_t s = 0; s < q.size(); ++s) dep[s][f] += w * q[s];
+  }
+}
 
-  // The kernel sampled at node offsets, stored with wrap-around.
-  std::vector<double> kern(total, 0.0);
+// The moments of every source (particles and, with mirror_base, their images) on the padded box.
+std::vector<std::vector<double>> deposit_moments(const Particles& p, const FftBox& box,
+                                                 const UniformGrid& g,
+                                                 const std::vector<double>& vref,
+                                                 const CgOptions& o) {
+  const int n_fields = moment_count(p.dim);
+  std::vector<std::vector<double>> dep(n_fields, std::vector<double>(box.total, 0.0));
+  std::vector<double> q(n_fields);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    source_moments(&p.v[i * p.dim], p.m[i], vref, q);
+    for_particle_and_image(p, i, o, [&](const std::array<double, 3>& x) {
+      deposit_cloud_in_cell(dep, box, g, x.data(), q);
+    });
+  }
+  return dep;
+}
+
+// The kernel sampled at node offsets within its reach, stored with wrap-around.
+std::vector<double> sampled_kernel(const Kernel& k, const UniformGrid& g, const FftBox& box) {
+  const int d = box.dim;
+  const std::array<long, 3>& kk = box.reach;
+  const std::array<long, 3>& len = box.len;
+  std::vector<double> kern(box.total, 0.0);
   for (long q0 = -kk[0]; q0 <= kk[0]; ++q0)
     for (long q1 = -kk[1]; q1 <= kk[1]; ++q1)
       for (long q2 = -kk[2]; q2 <= kk[2]; ++q2) {
@@ -538,61 +568,89 @@ Fields grid_fields_fft(const Particles& p, const Kernel& k, const UniformGrid& g
         }
         const long w0 = (q0 + len[0]) % len[0], w1 = (q1 + len[1]) % len[1],
                    w2 = (q2 + len[2]) % len[2];
-        kern[flat(w0, w1, w2)] = k(std::sqrt(r2));
+        kern[box.flat(w0, w1, w2)] = k(std::sqrt(r2));
       }
+  return kern;
+}
 
-  int dims[3];
-  for (int a = 0; a < d; ++a) dims[a] = static_cast<int>(len[a]);
-  fftw_complex* spec = fftw_alloc_complex(ctotal);
-  fftw_complex* kspec = fftw_alloc_complex(ctotal);
-  double* real = fftw_alloc_real(total);
-  if (!spec || !kspec || !real) {
-    fftw_free(spec), fftw_free(kspec), fftw_free(real);
-    throw std::runtime_error("coarse-graining FFT: out of memory");
-  }
-  fftw_plan fwd, bwd;
-  {
-    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-    fwd = fftw_plan_dft_r2c(d, dims, real, spec, FFTW_ESTIMATE);
-    bwd = fftw_plan_dft_c2r(d, dims, spec, real, FFTW_ESTIMATE);
-  }
-  std::copy(kern.begin(), kern.end(), real);
-  fftw_execute_dft_r2c(fwd, real, kspec);
-  const double scale = 1.0 / static_cast<double>(total);
-  for (int s = 0; s < n_fields; ++s) {
-    std::copy(dep[s].begin(), dep[s].end(), real);
-    fftw_execute_dft_r2c(fwd, real, spec);
-    for (std::size_t i = 0; i < ctotal; ++i) {
-      const double re = spec[i][0] * kspec[i][0] - spec[i][1] * kspec[i][1];
-      const double im = spec[i][0] * kspec[i][1] + spec[i][1] * kspec[i][0];
-      spec[i][0] = re * scale;
-      spec[i][1] = im * scale;
+// Circular convolution of fields on the padded box with one kernel, by FFTW r2c/c2r transforms
+// (buffers and plans owned here; the planner calls are serialised).
+class FftConvolver {
+ public:
+  FftConvolver(const FftBox& box, const std::vector<double>& kernel) : box_(box) {
+    spec_ = fftw_alloc_complex(box.ctotal);
+    kspec_ = fftw_alloc_complex(box.ctotal);
+    real_ = fftw_alloc_real(box.total);
+    if (!spec_ || !kspec_ || !real_) {
+      free_buffers();
+      throw std::runtime_error("coarse-graining FFT: out of memory");
     }
-    fftw_execute_dft_c2r(bwd, spec, real);  // c2r destroys its input: spec is rebuilt each pass
-    std::copy(real, real + total, dep[s].begin());
+    int dims[3];
+    for (int a = 0; a < box.dim; ++a) dims[a] = static_cast<int>(box.len[a]);
+    {
+      std::lock_guard<std::mutex> lock(fftw_planner_mutex());
+      fwd_ = fftw_plan_dft_r2c(box.dim, dims, real_, spec_, FFTW_ESTIMATE);
+      bwd_ = fftw_plan_dft_c2r(box.dim, dims, spec_, real_, FFTW_ESTIMATE);
+    }
+    std::copy(kernel.begin(), kernel.end(), real_);
+    fftw_execute_dft_r2c(fwd_, real_, kspec_);
   }
-  {
-    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-    fftw_destroy_plan(fwd);
-    fftw_destroy_plan(bwd);
+  ~FftConvolver() {
+    {
+      std::lock_guard<std::mutex> lock(fftw_planner_mutex());
+      fftw_destroy_plan(fwd_);
+      fftw_destroy_plan(bwd_);
+    }
+    free_buffers();
   }
-  fftw_free(spec), fftw_free(kspec), fftw_free(real);
+  FftConvolver(const FftConvolver&) = delete;
+  FftConvolver& operator=(const FftConvolver&) = delete;
 
-  // Fields at the output nodes: V = Vref + j'/rho and sigma = S' - j' j'/rho where rho >= floor;
-  // else V = 0 and sigma = sum m v v phi = S' + Vref j' + j' Vref + rho Vref Vref.
+  // field := kernel * field (normalised: FFTW's transforms are unscaled).
+  void convolve(std::vector<double>& field) {
+    const double scale = 1.0 / static_cast<double>(box_.total);
+    std::copy(field.begin(), field.end(), real_);
+    fftw_execute_dft_r2c(fwd_, real_, spec_);
+    for (std::size_t i = 0; i < box_.ctotal; ++i) {
+      const double re = spec_[i][0] * kspec_[i][0] - spec_[i][1] * kspec_[i][1];
+      const double im = spec_[i][0] * kspec_[i][1] + spec_[i][1] * kspec_[i][0];
+      spec_[i][0] = re * scale;
+      spec_[i][1] = im * scale;
+    }
+    fftw_execute_dft_c2r(bwd_, spec_, real_);  // c2r destroys its input: spec is rebuilt each pass
+    std::copy(real_, real_ + box_.total, field.begin());
+  }
+
+ private:
+  void free_buffers() { fftw_free(spec_), fftw_free(kspec_), fftw_free(real_); }
+  const FftBox& box_;
+  fftw_complex* spec_ = nullptr;
+  fftw_complex* kspec_ = nullptr;
+  double* real_ = nullptr;
+  fftw_plan fwd_ = nullptr, bwd_ = nullptr;
+};
+
+// Fields at the output nodes from the convolved moments: V = Vref + j'/rho and
+// sigma = S' - j' j'/rho where rho >= floor; else V = 0 and
+// sigma = sum m v v phi = S' + Vref j' + j' Vref + rho Vref Vref.
+Fields read_back(const std::vector<std::vector<double>>& dep, const std::vector<double>& vref,
+                 const UniformGrid& g, const FftBox& box, double floor, const CgOptions& o) {
+  const int d = g.dim;
+  const bool mirror = o.boundary == Boundary::mirror_base;
   const std::size_t n = g.size();
   Fields f = empty_fields(d, n, floor);
   for (std::size_t node = 0; node < n; ++node) {
     std::array<long, 3> idx{0, 0, 0};
     std::size_t r = node;
     for (int a = d - 1; a >= 0; --a) {
-      idx[a] = static_cast<long>(r % g.count[a]) + pad[a];
+      idx[a] = static_cast<long>(r % g.count[a]) + box.pad[a];
       r /= g.count[a];
     }
     if (mirror &&
-        g.origin[d - 1] + static_cast<double>(idx[d - 1] - pad[d - 1]) * g.spacing[d - 1] < o.base)
+        g.origin[d - 1] + static_cast<double>(idx[d - 1] - box.pad[d - 1]) * g.spacing[d - 1] <
+            o.base)
       continue;
-    const std::size_t src = flat(idx[0], idx[1], idx[2]);
+    const std::size_t src = box.flat(idx[0], idx[1], idx[2]);
     const double rho = dep[0][src];
     f.density[node] = rho;
     const bool filled = rho >= floor;
@@ -615,6 +673,23 @@ Fields grid_fields_fft(const Particles& p, const Kernel& k, const UniformGrid& g
   }
   derive_temperature(f);
   return f;
+}
+
+}  // namespace
+
+Fields grid_fields_fft(const Particles& p, const Kernel& k, const UniformGrid& g,
+                       const CgOptions& o) {
+  check_particles(p, k.dim());
+  check_grid(k, g);
+  const double floor = default_floor(p, k(0.0), o);
+  const FftBox box(k, g);
+  const std::vector<double> vref = mean_velocity(p);
+  std::vector<std::vector<double>> dep = deposit_moments(p, box, g, vref, o);
+  {
+    FftConvolver conv(box, sampled_kernel(k, g, box));
+    for (std::vector<double>& field : dep) conv.convolve(field);
+  }
+  return read_back(dep, vref, g, box, floor, o);
 }
 
 std::vector<Fields> time_smooth(std::span<const Fields> series, std::span<const double> times,
