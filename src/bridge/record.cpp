@@ -2,11 +2,13 @@
 #include "tapdecay/bridge/record.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <ctime>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "tapdecay/bridge/continuum.hpp"
 #include "tapdecay/core/error.hpp"
@@ -184,17 +186,13 @@ Particles with_lateral_images(const Particles& p, const CgSettings& s, double c)
 
 }  // namespace
 
-void coarse_grain_series(CgSeries& s) {
-  const CgSettings& st = s.settings;
-  const int d = st.dim;
-  const Kernel k(st.kernel, d, st.width);
-  const double c = k.cutoff(), h = st.spacing;
-  const bool mirror = st.boundary == Boundary::mirror_base;
-  s.fields.clear();
-  s.edges.clear();
-  s.grid_fields.clear();
-  if (s.time.empty()) return;
-  if (const auto p = grid_problems(st); !p.empty()) throw InputError(p);
+namespace {
+
+// The heights the fields must cover over all snapshots: from the lowest base position (the
+// lowest kernel reach without the mirror) to the highest kernel reach.
+std::pair<double, double> covered_heights(const CgSeries& s, double c) {
+  const bool mirror = s.settings.boundary == Boundary::mirror_base;
+  const double h = s.settings.spacing;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (std::size_t t = 0; t < s.time.size(); ++t) {
     lo = std::min(lo, s.base[t]);
@@ -204,44 +202,69 @@ void coarse_grain_series(CgSeries& s) {
     }
     if (s.z[t].empty()) hi = std::max(hi, s.base[t] + h);
   }
-  // Edges at multiples of h from z = 0: the cells of a continuum grid on [0, H].
+  return {lo, hi};
+}
+
+// Edges at multiples of h from z = 0 covering [lo, hi]: the cells of a continuum grid on [0, H].
+std::vector<double> profile_edges(double lo, double hi, double h, std::size_t snapshots) {
   const long i0 = static_cast<long>(std::floor(lo / h)), i1 = static_cast<long>(std::ceil(hi / h));
   const double cells = static_cast<double>(i1 - i0);
-  if (cells * static_cast<double>(s.time.size()) > kMaxValuesPerField)
+  if (cells * static_cast<double>(snapshots) > kMaxValuesPerField)
     throw InputError({"coarse-graining: " + std::to_string(static_cast<long>(cells)) + " cells x " +
-                      std::to_string(s.time.size()) +
+                      std::to_string(snapshots) +
                       " snapshots is too large; raise coarse_grain.spacing_over_d or "
                       "coarse_grain.interval"});
-  for (long i = i0; i <= i1; ++i) s.edges.push_back(static_cast<double>(i) * h);
-  if (st.grid) {
-    // Nodes at cell centres: laterally round(L/h) cells tile the footprint exactly (a node set
-    // that the side walls' reflections and the period map onto itself); along z the centres
-    // of the cells [k hg, (k + 1) hg] covering [lo, hi], so that a base at z = 0 is a cell face.
-    UniformGrid& g = s.grid;
-    g = UniformGrid{};
-    g.dim = d;
-    const double hg = st.grid_spacing;
-    const std::array<double, 2> len{st.width_x, st.width_y};
-    for (int a = 0; a + 1 < d; ++a) {
-      const auto n = static_cast<std::size_t>(std::max(1.0, std::round(len[a] / hg)));
-      g.count[a] = n;
-      g.spacing[a] = len[a] / static_cast<double>(n);
-      g.origin[a] = 0.5 * g.spacing[a];
-    }
-    const long k0 = static_cast<long>(std::floor(lo / hg)),
-               k1 = static_cast<long>(std::ceil(hi / hg));
-    g.count[d - 1] = static_cast<std::size_t>(std::max(1L, k1 - k0));
-    g.spacing[d - 1] = hg;
-    g.origin[d - 1] = (static_cast<double>(k0) + 0.5) * hg;
-    // The largest field is the kinetic stress, D x D values per node.
-    const double values = static_cast<double>(g.size() * static_cast<std::size_t>(d * d));
-    if (values * static_cast<double>(s.time.size()) > kMaxValuesPerField)
-      throw InputError({"coarse-graining: a full grid of " + std::to_string(g.size()) +
-                        " nodes x " + std::to_string(s.time.size()) + " snapshots (x " +
-                        std::to_string(d * d) +
-                        " stress components) is too large; raise "
-                        "coarse_grain.grid_spacing_over_d or coarse_grain.interval"});
+  std::vector<double> edges;
+  for (long i = i0; i <= i1; ++i) edges.push_back(static_cast<double>(i) * h);
+  return edges;
+}
+
+// Nodes at cell centres: laterally round(L/h) cells tile the footprint exactly (a node set that
+// the side walls' reflections and the period map onto itself); along z the centres of the cells
+// [k hg, (k + 1) hg] covering [lo, hi], so that a base at z = 0 is a cell face.
+UniformGrid full_grid(const CgSettings& st, double lo, double hi, std::size_t snapshots) {
+  const int d = st.dim;
+  UniformGrid g;
+  g.dim = d;
+  const double hg = st.grid_spacing;
+  const std::array<double, 2> len{st.width_x, st.width_y};
+  for (int a = 0; a + 1 < d; ++a) {
+    const auto n = static_cast<std::size_t>(std::max(1.0, std::round(len[a] / hg)));
+    g.count[a] = n;
+    g.spacing[a] = len[a] / static_cast<double>(n);
+    g.origin[a] = 0.5 * g.spacing[a];
   }
+  const long k0 = static_cast<long>(std::floor(lo / hg)),
+             k1 = static_cast<long>(std::ceil(hi / hg));
+  g.count[d - 1] = static_cast<std::size_t>(std::max(1L, k1 - k0));
+  g.spacing[d - 1] = hg;
+  g.origin[d - 1] = (static_cast<double>(k0) + 0.5) * hg;
+  // The largest field is the kinetic stress, D x D values per node.
+  const double values = static_cast<double>(g.size() * static_cast<std::size_t>(d * d));
+  if (values * static_cast<double>(snapshots) > kMaxValuesPerField)
+    throw InputError({"coarse-graining: a full grid of " + std::to_string(g.size()) + " nodes x " +
+                      std::to_string(snapshots) + " snapshots (x " + std::to_string(d * d) +
+                      " stress components) is too large; raise "
+                      "coarse_grain.grid_spacing_over_d or coarse_grain.interval"});
+  return g;
+}
+
+}  // namespace
+
+void coarse_grain_series(CgSeries& s) {
+  const CgSettings& st = s.settings;
+  const int d = st.dim;
+  const Kernel k(st.kernel, d, st.width);
+  const double c = k.cutoff();
+  const bool mirror = st.boundary == Boundary::mirror_base;
+  s.fields.clear();
+  s.edges.clear();
+  s.grid_fields.clear();
+  if (s.time.empty()) return;
+  if (const auto p = grid_problems(st); !p.empty()) throw InputError(p);
+  const auto [lo, hi] = covered_heights(s, c);
+  s.edges = profile_edges(lo, hi, st.spacing, s.time.size());
+  if (st.grid) s.grid = full_grid(st, lo, hi, s.time.size());
   std::vector<Fields> raw, raw_grid;
   raw.reserve(s.time.size());
   double source_mass = 0.0;
@@ -342,46 +365,11 @@ void write_integrals(io::Location& g, const std::vector<Fields>& fields, Volume 
   g.write("kinetic_energy_thermal", thermal);
 }
 
-}  // namespace
-
-void write_coarse_grain(io::Location& where, const CgSeries& s) {
-  io::Group g = where.create_group("coarse_grain");
+// The full grid: node coordinates per axis, fields [nt, nx, (ny,) nz, ...], and the node sums
+// (each node a cell of volume prod h_a).
+void write_full_grid(io::Group& g, const CgSeries& s) {
   const CgSettings& st = s.settings;
   const int d = st.dim;
-  const Kernel k(st.kernel, d, st.width);
-  g.attr("kernel", std::string(kernel_shape_name(st.kernel)));
-  g.attr("boundary", std::string(boundary_name(st.boundary)));
-  g.attr("dimension", std::int64_t{d});
-  g.attr("width", st.width);
-  g.attr("cutoff", k.cutoff());
-  g.attr("spacing", st.spacing);
-  g.attr("interval", st.interval);
-  g.attr("time_width", st.time_width);
-  g.attr("particle_mass", s.mass);
-  g.attr("n_particles",
-         static_cast<std::int64_t>(s.z.empty() ? 0 : static_cast<std::int64_t>(s.z[0].size())));
-  g.attr("density_floor", s.fields.empty() ? 0.0 : s.fields[0].density_floor);
-  g.attr("lateral_area", st.lateral_area());
-  if (d > 1) {
-    g.attr("width_x", st.width_x);
-    g.attr("width_y", st.width_y);
-    g.attr("sides", std::string(sides_name(st.sides)));
-  }
-  g.write("time", s.time);
-  g.write("base", s.base);
-  g.write("z_edges", s.edges);
-  std::vector<double> centres, dv;
-  for (std::size_t i = 0; i + 1 < s.edges.size(); ++i) {
-    centres.push_back(0.5 * (s.edges[i] + s.edges[i + 1]));
-    dv.push_back((s.edges[i + 1] - s.edges[i]) * st.lateral_area());
-  }
-  g.write("z", centres);
-  write_fields(g, s.fields, {centres.size()}, d);
-  write_integrals(
-      g, s.fields, [&](std::size_t, std::size_t i) { return dv[i]; }, d);
-  if (!st.grid) return;
-  // The full grid: node coordinates per axis, fields [nt, nx, (ny,) nz, ...], and the node sums
-  // (each node a cell of volume prod h_a).
   io::Group gg = g.create_group("grid");
   const UniformGrid& grid = s.grid;
   gg.attr("method", std::string(st.method == GridMethod::fft ? "fft" : "direct"));
@@ -425,6 +413,46 @@ void write_coarse_grain(io::Location& where, const CgSeries& s) {
       d);
 }
 
+}  // namespace
+
+void write_coarse_grain(io::Location& where, const CgSeries& s) {
+  io::Group g = where.create_group("coarse_grain");
+  const CgSettings& st = s.settings;
+  const int d = st.dim;
+  const Kernel k(st.kernel, d, st.width);
+  g.attr("kernel", std::string(kernel_shape_name(st.kernel)));
+  g.attr("boundary", std::string(boundary_name(st.boundary)));
+  g.attr("dimension", std::int64_t{d});
+  g.attr("width", st.width);
+  g.attr("cutoff", k.cutoff());
+  g.attr("spacing", st.spacing);
+  g.attr("interval", st.interval);
+  g.attr("time_width", st.time_width);
+  g.attr("particle_mass", s.mass);
+  g.attr("n_particles",
+         static_cast<std::int64_t>(s.z.empty() ? 0 : static_cast<std::int64_t>(s.z[0].size())));
+  g.attr("density_floor", s.fields.empty() ? 0.0 : s.fields[0].density_floor);
+  g.attr("lateral_area", st.lateral_area());
+  if (d > 1) {
+    g.attr("width_x", st.width_x);
+    g.attr("width_y", st.width_y);
+    g.attr("sides", std::string(sides_name(st.sides)));
+  }
+  g.write("time", s.time);
+  g.write("base", s.base);
+  g.write("z_edges", s.edges);
+  std::vector<double> centres, dv;
+  for (std::size_t i = 0; i + 1 < s.edges.size(); ++i) {
+    centres.push_back(0.5 * (s.edges[i] + s.edges[i + 1]));
+    dv.push_back((s.edges[i + 1] - s.edges[i]) * st.lateral_area());
+  }
+  g.write("z", centres);
+  write_fields(g, s.fields, {centres.size()}, d);
+  write_integrals(
+      g, s.fields, [&](std::size_t, std::size_t i) { return dv[i]; }, d);
+  if (st.grid) write_full_grid(g, s);
+}
+
 CgRecorder::CgRecorder(const CgSettings& s, double mass, const core::Waveform& tap,
                        dem::Observer* forward)
     : tap_(tap), forward_(forward) {
@@ -461,87 +489,97 @@ void CgRecorder::finish(io::Location& f) {
   write_coarse_grain(f, series_);
 }
 
-CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
-                                   const std::filesystem::path& out,
-                                   const std::vector<std::string>& overrides,
-                                   const ContinuumStart* continuum) {
-  if (!std::filesystem::exists(run)) throw InputError({run.string() + ": no such file"});
-  if (std::filesystem::exists(out) && std::filesystem::equivalent(run, out))
-    throw InputError({"the output file must differ from the run file " + run.string()});
-  CgFileResult result;
-  CgSeries& s = result.series;
-  std::string case_text;
+namespace {
+
+// What `tapdecay cg` takes from a run file besides the snapshots.
+struct RunFileContext {
+  std::string case_text;  // the case with the overrides applied, as TOML
   std::unique_ptr<core::Waveform> tap;
   bsr::Material material;
   double gravity = 0.0;
-  {
-    io::File f(run, io::File::Mode::read);
-    if (!f.has_attr("case") || !f.has("summary"))
-      throw InputError({run.string() + ": not a complete tapdecay run file"});
-    case_text = f.attr_string("case");
-    {
-      io::Group summary = f.open_group("summary");
-      if (summary.has_attr("engine") && summary.attr_string("engine") != "dem")
-        throw InputError({run.string() + ": a " + summary.attr_string("engine") +
-                          " (continuum) run has no particles to coarse-grain"});
-    }
-    if (!f.has("trajectories"))
-      throw InputError({run.string() +
-                        ": no /trajectories; rerun the case with output.trajectories = true (or "
-                        "with coarse_grain.enabled = true, which stores /coarse_grain directly)"});
-    const core::Case c = core::Case::from_string(case_text, run.string(), overrides);
-    s.settings = read_settings(c);
-    io::Group summary = f.open_group("summary");
-    s.mass = summary.attr_real("mass");
-    const auto n = static_cast<std::size_t>(summary.attr_integer("n_particles"));
-    tap = core::make_waveform(c.string("tap.waveform"), summary.attr_real("frequency"),
-                              summary.attr_real("amplitude"));
-    material = case_material(c);
-    gravity = c.real("scene.gravity");
-    const std::vector<double> time = f.open_group("series").read_reals("time");
-    io::Group traj = f.open_group("trajectories");
-    const std::vector<double> z = traj.read_reals("z"), v = traj.read_reals("v");
-    if (z.size() != time.size() * n || v.size() != z.size())
-      throw InputError({run.string() + ": /trajectories do not match /series/time and N"});
-    const int dim = s.settings.dim;
-    std::vector<double> x, vx, y, vy;
-    if (dim > 1) {
-      if (!traj.has("x"))
-        throw InputError({run.string() + ": a " + c.string("scene.type") +
-                          " run file without /trajectories/x (written before the lateral "
-                          "trajectories were stored); rerun the case"});
-      x = traj.read_reals("x"), vx = traj.read_reals("vx");
-      y = traj.read_reals("y"), vy = traj.read_reals("vy");
-      for (const auto* a : {&x, &vx, &y, &vy})
-        if (a->size() != z.size())
-          throw InputError({run.string() + ": /trajectories x, y, vx, vy do not match z"});
-    }
-    auto row = [&](const std::vector<double>& a, std::size_t t) {
-      return std::vector<double>(a.begin() + static_cast<long>(t * n),
-                                 a.begin() + static_cast<long>((t + 1) * n));
-    };
-    double next = 0.0;
-    for (std::size_t t = 0; t < time.size(); ++t) {
-      if (!take_snapshot(time[t], s.settings.interval, next)) continue;
-      s.time.push_back(time[t]);
-      s.base.push_back(base_position(*tap, time[t]));
-      s.z.push_back(row(z, t));
-      s.v.push_back(row(v, t));
-      if (dim > 1) s.x.push_back(row(x, t)), s.vx.push_back(row(vx, t));
-      if (dim == 3) s.y.push_back(row(y, t)), s.vy.push_back(row(vy, t));
-    }
-    case_text = c.to_toml();
-    if (continuum && dim != 1)
-      throw InputError(
-          {"--continuum: the continuum engine solves the 1D column only; this run "
-           "is a " +
-           c.string("scene.type")});
-    if (const auto p = grid_problems(s.settings); !p.empty()) throw InputError(p);
+};
+
+// Refuses a file that is no complete DEM run with trajectories.
+void check_run_file(const io::File& f, const std::filesystem::path& run) {
+  if (!f.has_attr("case") || !f.has("summary"))
+    throw InputError({run.string() + ": not a complete tapdecay run file"});
+  io::Group summary = f.open_group("summary");
+  if (summary.has_attr("engine") && summary.attr_string("engine") != "dem")
+    throw InputError({run.string() + ": a " + summary.attr_string("engine") +
+                      " (continuum) run has no particles to coarse-grain"});
+  if (!f.has("trajectories"))
+    throw InputError({run.string() +
+                      ": no /trajectories; rerun the case with output.trajectories = true (or "
+                      "with coarse_grain.enabled = true, which stores /coarse_grain directly)"});
+}
+
+// The snapshots of /trajectories (n particles per sample) that the interval selects, into s.
+void read_snapshots(const io::File& f, const std::filesystem::path& run, const core::Case& c,
+                    const core::Waveform& tap, std::size_t n, CgSeries& s) {
+  const std::vector<double> time = f.open_group("series").read_reals("time");
+  io::Group traj = f.open_group("trajectories");
+  const std::vector<double> z = traj.read_reals("z"), v = traj.read_reals("v");
+  if (z.size() != time.size() * n || v.size() != z.size())
+    throw InputError({run.string() + ": /trajectories do not match /series/time and N"});
+  const int dim = s.settings.dim;
+  std::vector<double> x, vx, y, vy;
+  if (dim > 1) {
+    if (!traj.has("x"))
+      throw InputError({run.string() + ": a " + c.string("scene.type") +
+                        " run file without /trajectories/x (written before the lateral "
+                        "trajectories were stored); rerun the case"});
+    x = traj.read_reals("x"), vx = traj.read_reals("vx");
+    y = traj.read_reals("y"), vy = traj.read_reals("vy");
+    for (const auto* a : {&x, &vx, &y, &vy})
+      if (a->size() != z.size())
+        throw InputError({run.string() + ": /trajectories x, y, vx, vy do not match z"});
   }
-  coarse_grain_series(s);
-  if (continuum)
-    result.continuum = std::make_shared<ContinuumComparison>(
-        continue_with_bsr(s, material, gravity, *tap, *continuum));
+  auto row = [&](const std::vector<double>& a, std::size_t t) {
+    return std::vector<double>(a.begin() + static_cast<long>(t * n),
+                               a.begin() + static_cast<long>((t + 1) * n));
+  };
+  double next = 0.0;
+  for (std::size_t t = 0; t < time.size(); ++t) {
+    if (!take_snapshot(time[t], s.settings.interval, next)) continue;
+    s.time.push_back(time[t]);
+    s.base.push_back(base_position(tap, time[t]));
+    s.z.push_back(row(z, t));
+    s.v.push_back(row(v, t));
+    if (dim > 1) s.x.push_back(row(x, t)), s.vx.push_back(row(vx, t));
+    if (dim == 3) s.y.push_back(row(y, t)), s.vy.push_back(row(vy, t));
+  }
+}
+
+// Reads the run file's case (with the overrides), settings and snapshots into s.
+RunFileContext read_run_file(const std::filesystem::path& run,
+                             const std::vector<std::string>& overrides, bool continuum,
+                             CgSeries& s) {
+  RunFileContext ctx;
+  io::File f(run, io::File::Mode::read);
+  check_run_file(f, run);
+  const core::Case c = core::Case::from_string(f.attr_string("case"), run.string(), overrides);
+  s.settings = read_settings(c);
+  io::Group summary = f.open_group("summary");
+  s.mass = summary.attr_real("mass");
+  const auto n = static_cast<std::size_t>(summary.attr_integer("n_particles"));
+  ctx.tap = core::make_waveform(c.string("tap.waveform"), summary.attr_real("frequency"),
+                                summary.attr_real("amplitude"));
+  ctx.material = case_material(c);
+  ctx.gravity = c.real("scene.gravity");
+  read_snapshots(f, run, c, *ctx.tap, n, s);
+  ctx.case_text = c.to_toml();
+  if (continuum && s.settings.dim != 1)
+    throw InputError(
+        {"--continuum: the continuum engine solves the 1D column only; this run "
+         "is a " +
+         c.string("scene.type")});
+  if (const auto p = grid_problems(s.settings); !p.empty()) throw InputError(p);
+  return ctx;
+}
+
+// Writes `out` atomically: out.part, renamed when complete; nothing is left on failure.
+void write_cg_file(const std::filesystem::path& run, const std::filesystem::path& out,
+                   const std::string& case_text, const CgFileResult& result) {
   std::filesystem::create_directories(out.parent_path().empty() ? std::filesystem::path(".")
                                                                 : out.parent_path());
   const std::filesystem::path part = out.string() + ".part";
@@ -552,7 +590,7 @@ CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
       f.attr("source", run.string());
       f.attr("case", case_text);
       f.attr("created_utc", utc_now());
-      write_coarse_grain(f, s);
+      write_coarse_grain(f, result.series);
       if (result.continuum) write_continuum(f, *result.continuum);
     }
     std::filesystem::rename(part, out);
@@ -561,6 +599,25 @@ CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
     std::filesystem::remove(part, ec);
     throw;
   }
+}
+
+}  // namespace
+
+CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
+                                   const std::filesystem::path& out,
+                                   const std::vector<std::string>& overrides,
+                                   const ContinuumStart* continuum) {
+  if (!std::filesystem::exists(run)) throw InputError({run.string() + ": no such file"});
+  if (std::filesystem::exists(out) && std::filesystem::equivalent(run, out))
+    throw InputError({"the output file must differ from the run file " + run.string()});
+  CgFileResult result;
+  CgSeries& s = result.series;
+  const RunFileContext ctx = read_run_file(run, overrides, continuum != nullptr, s);
+  coarse_grain_series(s);
+  if (continuum)
+    result.continuum = std::make_shared<ContinuumComparison>(
+        continue_with_bsr(s, ctx.material, ctx.gravity, *ctx.tap, *continuum));
+  write_cg_file(run, out, ctx.case_text, result);
   return result;
 }
 
