@@ -1,4 +1,4 @@
-# The bridge (issue #5): coarse-graining of particle states into continuum fields, its time series
+# The bridge: coarse-graining of particle states into continuum fields, its time series
 # in DEM run files and `tapdecay cg`.
 add_library(tapdecay_bridge STATIC coarse_grain.cpp record.cpp continuum.cpp)
 target_link_libraries(tapdecay_bridge PUBLIC tapdecay_dem tapdecay_bsr tapdecay_io tapdecay_core

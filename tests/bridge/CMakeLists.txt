@@ -1,4 +1,4 @@
-# Bridge tests: coarse-graining against independent references (issue #5).
+# Bridge tests: coarse-graining against independent references.
 tapdecay_test(bridge_cg_test SOURCES test_coarse_grain.cpp LIBS tapdecay_bridge LABEL unit TIMEOUT 120)
 
 # The CG time series of a DEM run file and `tapdecay cg` (run as a subprocess).

@@ -1,4 +1,4 @@
-// Coarse-graining of slot2d and box3d runs (issue #5, docs/bridge.md): the laterally averaged
+// Coarse-graining of slot2d and box3d runs (docs/bridge.md): the laterally averaged
 // profiles and the full grids of /coarse_grain against the run's own independent records (N m,
 // the particles' momenta and kinetic energy from /trajectories), the FFT path against the direct
 // sum within its bound, the lateral image treatment (walls and periodic sides) and the errors for

@@ -1,6 +1,6 @@
-// Coarse-graining of particle states into continuum fields (DESIGN.md section 5, issue #5;
-// docs/bridge.md). Definitions after Goldhirsch (2010, Granular Matter 12, 239) and Weinhart,
-// Thornton, Luding & Bokhove (2012, Granular Matter 14, 289), with a kernel phi of width w:
+// Coarse-graining of particle states into continuum fields (docs/bridge.md). Definitions after
+// Goldhirsch (2010, Granular Matter 12, 239) and Weinhart, Thornton, Luding & Bokhove (2012,
+// Granular Matter 14, 289), with a kernel phi of width w:
 //
 //   rho(r)   = sum_i m_i phi(r - r_i)                         density
 //   j(r)     = sum_i m_i v_i phi(r - r_i)                     momentum density

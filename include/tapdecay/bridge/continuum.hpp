@@ -1,9 +1,9 @@
-// A continuum (BSR, Eulerian) run started from a coarse-grained DEM state (issue #5 item 4): the
-// cell averages rho_k, j_k of a /coarse_grain snapshot are the Eulerian column's state (bsr/
-// eulerian.hpp: cells [k dz, (k+1) dz] on [0, H]) at the snapshot's time t0; the column is then
-// integrated by CVODE with the same base motion, and compared with the DEM at every later snapshot:
-// centre of mass, kinetic energy and the L1 distance of the density profiles. Uses the solver's
-// public interface only (src/bsr is not edited); docs/bridge.md.
+// A continuum (BSR, Eulerian) run started from a coarse-grained DEM state: the cell averages rho_k,
+// j_k of a /coarse_grain snapshot are the Eulerian column's state (bsr/eulerian.hpp: cells [k dz,
+// (k+1) dz] on [0, H]) at the snapshot's time t0; the column is then integrated by CVODE with the
+// same base motion, and compared with the DEM at every later snapshot: centre of mass, kinetic
+// energy and the L1 distance of the density profiles. Uses the solver's public interface only;
+// docs/bridge.md.
 #pragma once
 
 #include <string>

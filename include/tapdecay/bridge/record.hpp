@@ -1,7 +1,7 @@
-// Coarse-grained time series of a DEM run, column, slot or box (issue #5 item 3): the
-// [coarse_grain] case keys, a recorder that collects snapshots while a run streams its samples, the
-// /coarse_grain group of a run file, and `tapdecay cg` on an existing run file's /trajectories.
-// docs/output.md lists the datasets, docs/bridge.md the definitions.
+// Coarse-grained time series of a DEM run, column, slot or box: the [coarse_grain] case keys, a
+// recorder that collects snapshots while a run streams its samples, the /coarse_grain group of a
+// run file, and `tapdecay cg` on an existing run file's /trajectories. docs/output.md lists the
+// datasets, docs/bridge.md the definitions.
 #pragma once
 
 #include <filesystem>

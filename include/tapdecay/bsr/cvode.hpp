@@ -24,7 +24,7 @@
 // gives up (CV_CONV_FAILURE, named in the message). An exception thrown by the rhs is caught at the
 // C boundary, treated as a fatal return, and rethrown unchanged from advance()/step().
 //
-// Positivity (measured on y' = -y/(y + K), K = 1e-3, rtol 1e-6, atol 1e-12; see the tests):
+// Positivity (on y' = -y/(y + K), K = 1e-3, rtol 1e-6, atol 1e-12: tests/bsr/test_cvode.cpp):
 // - constraints (1: >= 0) hold exactly on accepted BDF steps; Adams steps may sit at -1e-30 after
 //   CVODE's projection; CV_NORMAL outputs are interpolants and undershoot by up to ~1e-13 unless
 //   stop_at_output is set.

@@ -44,52 +44,47 @@
 // Below the floor the forces are switched off continuously as well, with
 // phi_k = min(1, max(rho_k, 0)/rho_vac)^2: the pair interactions (both partners, so momentum stays
 // exact) and gravity and the base. Without this, a sub-floor cell inside the base's support (A ~
-// 1e8 m/s^2) accumulates momentum that its vanishing velocity never carries away (measured: q/rho
-// = 2.5e4 m/s in such a cell), and the viscous part of density_aware
-// (mu/(rho_bar_k rho_bar_l)) overflows next to vacuum when viscosity_exponent = 0. Mass below the
-// floor thus is inert and moves only as it is carried in and out. rho_vac is a parameter: 1e-12
-// of close packing (default_vacuum_density). CVODE's absolute tolerance on rho must be well below
-// it (1e-2 rho_vac or less; atol on q below rho_vac times a velocity scale): a cell just above the
-// floor has u = q/rho with an error atol_q/rho_vac (measured on a translating blob, first order:
-// atol = 1e3 rho_vac takes 300 times the steps, and its centre of mass is off by 3e-8 m instead of
-// 1e-14 m).
+// 1e8 m/s^2) accumulates momentum that its vanishing velocity never carries away, and the viscous
+// part of density_aware (mu/(rho_bar_k rho_bar_l)) overflows next to vacuum when
+// viscosity_exponent = 0. Mass below the floor thus is inert and moves only as it is carried in
+// and out. rho_vac is a parameter: 1e-12 of close packing (default_vacuum_density). CVODE's
+// absolute tolerance on rho must be well below it (1e-2 rho_vac or less; atol on q below rho_vac
+// times a velocity scale): a cell just above the floor has u = q/rho with an error atol_q/rho_vac
+// (docs/bsr.md, "Why the Eulerian scheme is built so").
 //
 // The base. The support h < h_c (d/2 by default) of the wall kernel is of the order of the cells,
 // but a resting column penetrates it by only delta = sqrt(2 M g m/(rho_c k_w)) ~ 2 um. With the
 // kernel sampled at the cell centre the force per unit mass of a cell is a fixed function of z,
-// independent of its content, so no static equilibrium exists on the grid: measured, a column
-// sinks into the base at a constant rate, supported by a grid-scale "fountain" of a little mass
-// shot out of the base's support at up to 500 m/s. Instead the material of cell k is taken to be
+// independent of its content, so no static equilibrium exists on the grid (a column sinks into
+// the base, held up by a grid-scale "fountain"). Instead the material of cell k is taken to be
 // packed against the cell's upper face at the density of the cell above where that is denser (the
 // interface reconstruction of the lowest, partly filled cell of a column): it occupies heights
 // [h_top - l, h_top], h_top = z_{k+1/2}, l = dz rho_k/max(rho_k, rho_{k+1}); the base energy is
 // the mean of phi_w over that interval, and A_k is its dashpot's mean there plus, for the spring,
 // minus the upwind difference of psi_k = (1/dz) dE_w/d rho_k across the face the cell's outflow
-// crosses: its power is then exactly -dE_w/dt under first-order fluxes (docs/bsr.md, Eq. 17 on the
-// Eulerian grid; the mean of the spring over the material, used before, did work its energy did
-// not pay for: residual 11-31 E0, now 0.1-0.3 E0). A partly filled cell then
-// adjusts its mass until its packed material penetrates the support by delta. The remaining
-// grid-scale circulation at the base is measured in the tests (kinetic energy 6e-6 - 3e-5 M g d).
+// crosses: its power is then exactly -dE_w/dt under first-order fluxes (docs/bsr.md, "Energy
+// budget (Eq. 17)"; the mean of the spring over the material would do work that its energy does
+// not pay for). A partly filled cell then adjusts its mass until its packed material penetrates
+// the support by delta. A small grid-scale circulation remains at the base (docs/bsr.md, "Why
+// the Eulerian scheme is built so").
 // The base floor: with the wall kernel, no mass crosses the faces more than half a cell below
 // the contact distance h_c (above the wall); the cells below stay empty (mass carried into them
 // took the spring's energy at once: docs/bsr.md, Eq. 17 on this grid).
 // Why the base's frame: on a grid fixed in the lab the base sweeps through the cells during a
 // tap, and the packed-material mean then does work on the column that its energy does not
-// account for (measured there, N = 3, A = d, d/4 cells: launch 2.71 v_peak and E_max = 7.8 E0,
-// above the 2 v_peak that bounds any launch); in the base's frame the wall is at rest in the grid.
+// account for (launches above the 2 v_peak that bounds any launch; docs/bsr.md, "Why the
+// Eulerian scheme is built so"); in the base's frame the wall is at rest in the grid.
 //
 // Positivity is never enforced by clipping the state. The intended use is CVODE's constraints
 // (constraints(): rho >= 0 on every accepted step, cvode.hpp) with stop_at_output, so that every
 // output has rho >= 0; rhs() then accepts the negative values of CVODE's Newton iterates and treats
 // them as vacuum (u = 0, phi = 0, no outflow, reconstructed face densities max(., 0)). A violation
 // that CVODE projects onto rho = 0 changes the mass by a fraction of atol_rho dz: where the mass
-// must hold to 1e-12, keep atol_rho at 1e-12 of the typical density (measured on a landing slab:
-// atol_rho = 1e-6 rho gives a mass drift of 2e-8, 1e-10 rho or less one of 3e-15). Without
-// constraints, EulerianGrid::refuse_negative_density makes rhs() refuse (return 1, recoverable:
-// CVODE retries with a smaller step) any rho_k < -rho_vac; that needs atol_rho well below rho_vac
-// (measured with atol_rho = rho_vac on a moving gas blob: 11887 refusals, the step size collapsing
-// to 6e-323 s, and CVODE then returning "success" at t_out with the state of t = 0.0103 s, because
-// (t_n - t_out) h underflows to -0). A non-finite component is always refused.
+// must hold to 1e-12, keep atol_rho at 1e-12 of the typical density. Without constraints,
+// EulerianGrid::refuse_negative_density makes rhs() refuse (return 1, recoverable: CVODE retries
+// with a smaller step) any rho_k < -rho_vac; that needs atol_rho well below rho_vac, or the step
+// size collapses until CVODE reports a stale state as success (docs/bsr.md, "Why the Eulerian
+// scheme is built so"). A non-finite component is always refused.
 //
 // Band: the equations of cell k involve cells k - c .. k + c, c = max(flux stencil (1 first order,
 // 2 MUSCL; the base's packing uses k + 1), k_r (pair kernels) or 2 k_r (density kernels: rho_bar_l

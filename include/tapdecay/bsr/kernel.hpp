@@ -1,4 +1,4 @@
-// The interface of a BSR interaction kernel (Eq. 16; DESIGN.md section 4; docs/bsr.md).
+// The interface of a BSR interaction kernel (Eq. 16; docs/bsr.md).
 //
 // 1D BSR: rho_t + (rho u)_z = 0, u_t + u u_z = -g + F with
 //   F(z) = integral over |z - eta| < r of rho(eta) Theta(z, eta, u(z), u(eta)) d eta,

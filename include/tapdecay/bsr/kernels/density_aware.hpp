@@ -40,12 +40,12 @@ class DensityAware {
     double modulus = 0.0;                // K, N (1D: force)
     double viscosity = 0.0;              // mu, N s
     double radius = 0.0;                 // r, support of W, m
-    // mu(rho) = mu min(1, rho/rho_c)^p, p = viscosity_exponent. Continuous: a gate at rho_c
-    // (mu only above it, the first version) made the right-hand side discontinuous and tau_r
-    // unreproducible (12-16 % spread under 1e-9 perturbations at N = 20, against 4e-6 with the
-    // viscosity everywhere; docs/performance.md). p = 2 keeps mu/rho^2, hence the kinematic
-    // viscosity of a dilute gas, bounded (p = 0, mu everywhere, makes the Eulerian grid stiff
-    // without bound next to vacuum), and a dilute gas nearly lossless, as free-flying particles.
+    // mu(rho) = mu min(1, rho/rho_c)^p, p = viscosity_exponent. Continuous: a gate at rho_c (mu
+    // only above it) makes the right-hand side discontinuous and tau_r unreproducible under tiny
+    // perturbations (docs/bsr.md, "Why the ramp"; docs/performance.md). p = 2 keeps mu/rho^2, hence
+    // the kinematic viscosity of a dilute gas, bounded (p = 0, mu everywhere, makes the Eulerian
+    // grid stiff without bound next to vacuum), and a dilute gas nearly lossless, as free-flying
+    // particles.
     double viscosity_exponent = 2.0;
     // 1: the viscosity acts only between approaching material (w s < 0), as a dashpot that never
     // pulls; continuous in w (the force is proportional to w). 0 (default): also in tension.
