@@ -76,6 +76,10 @@ KernelShape parse_kernel_shape(std::string_view name) {
       {"coarse-graining kernel '" + std::string(name) + "': expected gaussian or lucy"});
 }
 
+std::vector<std::string> kernel_shape_names() {
+  return {"gaussian", "lucy"};
+}
+
 std::string_view kernel_shape_name(KernelShape s) {
   return s == KernelShape::gaussian ? "gaussian" : "lucy";
 }

@@ -13,6 +13,11 @@
 #include "tapdecay/version.hpp"
 
 namespace tapdecay::bridge {
+
+std::vector<std::string> grid_method_names() {
+  return {"direct", "fft"};
+}
+
 namespace {
 
 // The settings without the checks that only a run needs (`tapdecay cg` ignores enabled).

@@ -31,6 +31,10 @@ Method parse_method(std::string_view name) {
                               "' (expected bdf_band, bdf_gmres or adams)");
 }
 
+std::vector<std::string> method_names() {
+  return {"bdf_band", "bdf_gmres", "adams"};
+}
+
 std::string to_string(Method method) {
   switch (method) {
     case Method::bdf_band:

@@ -17,6 +17,10 @@ Reconstruction parse_reconstruction(std::string_view name) {
                               "' (expected first_order or muscl)");
 }
 
+std::vector<std::string> reconstruction_names() {
+  return {"first_order", "muscl"};
+}
+
 std::string to_string(Reconstruction r) {
   switch (r) {
     case Reconstruction::first_order:

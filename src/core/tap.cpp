@@ -54,4 +54,8 @@ std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency,
   throw std::invalid_argument("tap.waveform: unknown waveform '" + std::string(name) + "'");
 }
 
+std::vector<std::string> waveform_names() {
+  return {"half_sine", "raised_cosine", "launch_velocity"};
+}
+
 }  // namespace tapdecay::core

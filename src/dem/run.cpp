@@ -109,6 +109,10 @@ Scene make_scene(const DemParameters& p) {
   return Box3D<false>(b);
 }
 
+std::vector<std::string> scene_names() {
+  return {"column1d", "slot2d", "box3d"};
+}
+
 TapResult run_dem(const DemParameters& p, Observer* observer) {
   Scene scene = make_scene(p);
   const auto tap = make_waveform(p.waveform, p.frequency, p.amplitude);

@@ -33,6 +33,7 @@ namespace tapdecay::bridge {
 
 enum class KernelShape { gaussian, lucy };
 KernelShape parse_kernel_shape(std::string_view name);  // "gaussian" | "lucy"; throws InputError
+std::vector<std::string> kernel_shape_names();          // the names parse_kernel_shape() accepts
 std::string_view kernel_shape_name(KernelShape s);
 
 // A normalised, radially symmetric kernel phi(|x|) in D dimensions with support radius c.

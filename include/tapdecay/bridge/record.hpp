@@ -18,6 +18,7 @@
 namespace tapdecay::bridge {
 
 enum class GridMethod { direct, fft };  // coarse_grain.method: grid_fields or grid_fields_fft
+std::vector<std::string> grid_method_names();  // "direct", "fft"
 
 // The sides of a multi-column scene as the full grid treats them (docs/bridge.md): walls get
 // mirror images at x = 0, L1 (y = 0, L2), periodic sides periodic images; none: the column.

@@ -49,6 +49,7 @@ enum class Method { bdf_band, bdf_gmres, adams };
 
 // "bdf_band", "bdf_gmres", "adams"; anything else throws std::invalid_argument.
 Method parse_method(std::string_view name);
+std::vector<std::string> method_names();  // the names parse_method() accepts
 std::string to_string(Method method);
 
 struct CvodeOptions {

@@ -116,6 +116,7 @@ enum class Reconstruction {
 
 // "first_order", "muscl"; anything else throws std::invalid_argument.
 Reconstruction parse_reconstruction(std::string_view name);
+std::vector<std::string> reconstruction_names();  // the names parse_reconstruction() accepts
 std::string to_string(Reconstruction r);
 
 // 1e-12 of close packing m/d, kg/m.

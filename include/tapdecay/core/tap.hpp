@@ -3,7 +3,9 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace tapdecay::core {
 
@@ -69,5 +71,7 @@ class LaunchVelocity final : public Waveform {
 };
 
 std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency, double amplitude);
+// The names make_waveform() accepts (the choices of the case key tap.waveform).
+std::vector<std::string> waveform_names();
 
 }  // namespace tapdecay::core

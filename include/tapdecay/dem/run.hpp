@@ -36,6 +36,9 @@ DemParameters dem_parameters(const core::Case& c);
 // Box3D<true>: with friction (some mu > 0); Box3D<false>: without history and rotation.
 using Scene = std::variant<Column1D, Box3D<false>, Box3D<true>>;
 Scene make_scene(const DemParameters& p);
+// The scene types make_scene() builds (the choices of the case key scene.type): column1d, and
+// slot2d and box3d, both a Box3D (slot2d with L2 = d).
+std::vector<std::string> scene_names();
 
 // Runs relaxation and tap of the case's scene.
 TapResult run_dem(const DemParameters& p, Observer* observer = nullptr);
