@@ -8,4 +8,4 @@ target_link_libraries(tapdecay_bsr_work_precision PRIVATE tapdecay_app tapdecay_
 add_executable(tapdecay_cg_fft cg_fft.cpp)
 target_link_libraries(tapdecay_cg_fft PRIVATE tapdecay_bridge tapdecay_warnings)
 add_executable(tapdecay_box3d_throughput box3d_throughput.cpp)
-target_link_libraries(tapdecay_box3d_throughput PRIVATE tapdecay_dem tapdecay_warnings)
+target_link_libraries(tapdecay_box3d_throughput PRIVATE tapdecay_app tapdecay_warnings)

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "tapdecay/app/keys.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/tap.hpp"
 #include "tapdecay/dem/box3d.hpp"
@@ -40,6 +41,7 @@ static double cpu_seconds() {
 }
 
 int main(int argc, char** argv) {
+  app::register_case_keys();
   int n = 10000, settle_steps = 75000, settled_steps = 2000, tapped_steps = 16668;
   double width = 20.0;
   std::string threads_arg = "1,2", data_file, json_file, load_file;

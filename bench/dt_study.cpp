@@ -37,6 +37,7 @@
 #include <thread>
 #include <vector>
 
+#include "tapdecay/app/keys.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
@@ -276,6 +277,7 @@ int collide_main(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) try {
+  tapdecay::app::register_case_keys();
   if (argc > 1 && std::string(argv[1]) == "collide") return collide_main(argc, argv);
   Options o;
   for (int i = 1; i < argc; ++i) {

@@ -5,6 +5,10 @@ function(tapdecay_test name)
   cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} tapdecay_warnings GTest::gtest_main)
+  # A test that can load a case gets every module's case keys registered (tests/case_keys.cpp).
+  if(T_LIBS MATCHES "tapdecay_(core|dem|bsr|bridge|app)")
+    target_link_libraries(${name} PRIVATE tapdecay_test_case_keys)
+  endif()
   if(NOT T_LABEL)
     set(T_LABEL unit)
   endif()
@@ -14,6 +18,9 @@ function(tapdecay_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT}
     WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endfunction()
+
+add_library(tapdecay_test_case_keys OBJECT case_keys.cpp)
+target_link_libraries(tapdecay_test_case_keys PUBLIC tapdecay_app PRIVATE tapdecay_warnings)
 
 add_subdirectory(core)
 add_subdirectory(theory)

@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/progress.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/app/sweep.hpp"
@@ -138,24 +139,7 @@ int cmd_theory(const std::string& file, const std::vector<std::string>& sets,
 }
 
 int cmd_schema(bool markdown) {
-  if (markdown) {
-    std::printf("| key | type | default | allowed | unit | meaning |\n|---|---|---|---|---|---|\n");
-    for (const auto& k : core::schema()) {
-      const std::string def = k.default_from.empty() ? core::format_value(k.default_value)
-                                                     : "= " + std::string(k.default_from);
-      std::printf("| `%s` | %s | `%s` | %s | %s | %s |\n", std::string(k.path).c_str(),
-                  std::string(core::type_name(k.type)).c_str(), def.c_str(), k.allowed().c_str(),
-                  std::string(k.unit).c_str(), std::string(k.doc).c_str());
-    }
-    return kExitOk;
-  }
-  for (const auto& k : core::schema()) {
-    const std::string def = k.default_from.empty() ? core::format_value(k.default_value)
-                                                   : "= " + std::string(k.default_from);
-    std::printf("%-34s %-10s default %-14s allowed %s\n", std::string(k.path).c_str(),
-                std::string(core::type_name(k.type)).substr(2).c_str(), def.c_str(),
-                k.allowed().c_str());
-  }
+  std::printf("%s", (markdown ? core::schema_markdown() : core::schema_text()).c_str());
   return kExitOk;
 }
 
@@ -192,6 +176,7 @@ int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::
 }  // namespace
 
 int main(int argc, char** argv) {
+  tapdecay::app::register_case_keys();
   CLI::App app{"tapdecay: energy decay in tapped granular media (DEM, theory, sweeps)"};
   app.set_version_flag("--version", std::string(tapdecay::kVersion));
   app.require_subcommand(1);
@@ -252,7 +237,7 @@ int main(int argc, char** argv) {
   cg->add_option("--until", cont.end_time, "Continuum end: the last snapshot at or before (s)")
       ->needs(cont_opt);
   cg->add_option("--reconstruction", cont_rec, "first_order or muscl")
-      ->check(CLI::IsMember({"first_order", "muscl"}))
+      ->check(CLI::IsMember(bsr::reconstruction_names()))
       ->needs(cont_opt);
   cg->add_option("--rtol", cont.rtol, "CVODE relative tolerance")->needs(cont_opt);
   // --- end bridge

@@ -129,9 +129,10 @@ bool check(const KeySpec& spec, const Value& v, std::string& why) {
       return false;
     }
   }
-  if (spec.type == Type::string && !spec.choices.empty()) {
+  if (spec.type == Type::string) {
     const auto& s = std::get<std::string>(v);
-    if (std::find(spec.choices.begin(), spec.choices.end(), s) == spec.choices.end()) {
+    const auto names = spec.choice_names();
+    if (!names.empty() && std::find(names.begin(), names.end(), s) == names.end()) {
       why = std::string(spec.path) + " = " + format_value(v) + " is not allowed: " + spec.allowed();
       return false;
     }
@@ -139,9 +140,24 @@ bool check(const KeySpec& spec, const Value& v, std::string& why) {
   return true;
 }
 
+std::string did_you_mean(std::string_view path) {
+  const std::string near = nearest_key(path);
+  return near.empty() ? "" : "; did you mean '" + near + "'?";
+}
+
 std::string unknown_key_message(std::string_view path, std::string_view where) {
-  return "unknown key '" + std::string(path) + "'" + std::string(where) + "; did you mean '" +
-         nearest_key(path) + "'?";
+  return "unknown key '" + std::string(path) + "'" + std::string(where) + did_you_mean(path);
+}
+
+// The [sweep] keys are the loader's own (sweep_keys()); a schema without them runs no ensembles.
+void read_sweep_settings(const std::map<std::string, Value, std::less<>>& values, SweepSpec& s) {
+  auto get = [&](std::string_view key) -> const Value* {
+    auto it = values.find(key);
+    return it == values.end() ? nullptr : &it->second;
+  };
+  if (const Value* v = get("sweep.ensemble")) s.ensemble = std::get<std::int64_t>(*v);
+  if (const Value* v = get("sweep.perturbation")) s.perturbation = std::get<double>(*v);
+  if (const Value* v = get("sweep.jobs")) s.jobs = std::get<std::int64_t>(*v);
 }
 
 struct Loader {
@@ -174,8 +190,7 @@ struct Loader {
       return;
     }
     if (!spec) {
-      problems.push_back("sweep.vary: unknown key '" + key + "'" + where + "; did you mean '" +
-                         nearest_key(key) + "'?");
+      problems.push_back("sweep.vary: " + unknown_key_message(key, where));
       return;
     }
     std::vector<Value> list;
@@ -302,15 +317,20 @@ std::string format_value(const Value& v) {
   return std::visit(visitor, v);
 }
 
+std::vector<std::string> KeySpec::choice_names() const {
+  if (choices_from) return choices_from();
+  return {choices.begin(), choices.end()};
+}
+
 std::string KeySpec::allowed() const {
   switch (type) {
     case Type::boolean:
       return "true or false";
     case Type::string: {
-      if (choices.empty()) return "any string";
+      const auto names = choice_names();
+      if (names.empty()) return "any string";
       std::string s = "one of: ";
-      for (std::size_t i = 0; i < choices.size(); ++i)
-        s += (i ? ", " : "") + std::string(choices[i]);
+      for (std::size_t i = 0; i < names.size(); ++i) s += (i ? ", " : "") + names[i];
       return s;
     }
     case Type::integer:
@@ -343,6 +363,17 @@ std::string nearest_key(std::string_view path) {
     }
   }
   return best;
+}
+
+std::vector<KeySpec> sweep_keys() {
+  return {
+      integer_key("sweep.ensemble", 1, 1, 1000,
+                  "Runs per sweep point, member k with tap.amplitude_relative_shift = k * "
+                  "sweep.perturbation."),
+      real_key("sweep.perturbation", 1e-9, 0.0, 1e-3, false, false, "",
+               "Relative change of A between ensemble members."),
+      integer_key("sweep.jobs", 0, 0, 1024, "Parallel runs; 0 = all cores."),
+  };
 }
 
 std::size_t SweepSpec::point_count() const {
@@ -390,9 +421,7 @@ Case Case::from_string(std::string_view toml_text, std::string_view source_name,
   c.values_ = std::move(l.values);
   c.explicit_ = std::move(explicit_keys);
   c.source_ = std::string(source_name);
-  c.sweep_.ensemble = std::get<std::int64_t>(c.values_.at("sweep.ensemble"));
-  c.sweep_.perturbation = std::get<double>(c.values_.at("sweep.perturbation"));
-  c.sweep_.jobs = std::get<std::int64_t>(c.values_.at("sweep.jobs"));
+  read_sweep_settings(c.values_, c.sweep_);
   for (const auto& key : l.vary_order) c.sweep_.axes.push_back({key, l.vary.at(key)});
   return c;
 }
@@ -450,9 +479,7 @@ Case Case::without_sweep() const {
       c.values_[std::string(spec.path)] = spec.default_value;
       c.explicit_.erase(std::string(spec.path));
     }
-  c.sweep_.ensemble = std::get<std::int64_t>(c.values_.at("sweep.ensemble"));
-  c.sweep_.perturbation = std::get<double>(c.values_.at("sweep.perturbation"));
-  c.sweep_.jobs = std::get<std::int64_t>(c.values_.at("sweep.jobs"));
+  read_sweep_settings(c.values_, c.sweep_);
   return c;
 }
 

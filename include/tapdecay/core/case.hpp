@@ -1,10 +1,12 @@
-// Case files (TOML): the schema of every key, strict validation, --set overrides, sweeps, and the
-// fully resolved case that every output stores. docs/cases.md documents the keys (generated from
-// schema()).
+// Case files (TOML): the key registry, strict validation, --set overrides, sweeps, and the fully
+// resolved case that every output stores. Core holds the machinery only: each module registers its
+// own key table (app::register_case_keys() assembles them), and docs/cases.md's key table is
+// generated from the registry (`tapdecay schema --markdown`).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
@@ -18,7 +20,9 @@ namespace tapdecay::core {
 using Value = std::variant<bool, std::int64_t, double, std::string>;
 enum class Type { boolean, integer, real, string };
 
-// One key of the schema. Numbers carry an allowed range; strings may carry a list of choices.
+// One key of the schema. Numbers carry an allowed range; strings may carry choices: a fixed list,
+// or a function that returns the names of a registry when a value is validated (so that a name
+// registered at run time is accepted).
 struct KeySpec {
   std::string_view path;  // "contact.restitution"
   Type type;
@@ -29,24 +33,54 @@ struct KeySpec {
   bool min_exclusive = false;
   bool max_exclusive = false;
   std::vector<std::string_view> choices;
+  std::function<std::vector<std::string>()> choices_from;  // replaces `choices` when set
   std::string_view unit;
   std::string_view doc;
 
-  std::string allowed() const;  // "(0, 1]", "one of: a, b", "true or false"
+  std::vector<std::string> choice_names() const;  // empty: any string
+  std::string allowed() const;                    // "(0, 1]", "one of: a, b", "true or false"
 };
 
-// All keys, in the order they are documented and written.
+// Builders of a key table's lines (paths, units and docs are string literals: KeySpec keeps views).
+// A range is [lo, hi], "(" with lo_exclusive, ")" with hi_exclusive.
+KeySpec real_key(std::string_view path, double def, double lo, double hi, bool lo_exclusive,
+                 bool hi_exclusive, std::string_view unit, std::string_view doc);
+// A real key whose default is the resolved value of the key `from`.
+KeySpec real_key_from(std::string_view path, std::string_view from, double lo, double hi,
+                      bool lo_exclusive, bool hi_exclusive, std::string_view unit,
+                      std::string_view doc);
+KeySpec integer_key(std::string_view path, std::int64_t def, double lo, double hi,
+                    std::string_view doc);
+KeySpec bool_key(std::string_view path, bool def, std::string_view doc);
+KeySpec choice_key(std::string_view path, std::string_view def,
+                   std::vector<std::string_view> choices, std::string_view doc);
+KeySpec choice_key(std::string_view path, std::string_view def,
+                   std::function<std::vector<std::string>()> choices_from, std::string_view doc);
+KeySpec string_key(std::string_view path, std::string_view def, std::string_view doc);
+
+// The key registry. Tables are registered before any case is loaded (not thread-safe against
+// loading); keys keep their registration order, the order they are documented and written in.
+// register_keys throws std::logic_error for a path already registered.
+void register_keys(std::vector<KeySpec> table);
+void unregister_keys(std::string_view section);  // every key "section.*" (tests)
+
+// All registered keys, in registration order.
 const std::vector<KeySpec>& schema();
 const KeySpec* find_key(std::string_view path);
 // The valid key closest to `path` (edit distance), for "did you mean" messages.
 std::string nearest_key(std::string_view path);
+// The registry as the Markdown table of docs/cases.md (`tapdecay schema --markdown`) and as plain
+// text (`tapdecay schema`).
+std::string schema_markdown();
+std::string schema_text();
 
 std::string format_value(const Value& v);  // TOML literal
 std::string_view type_name(Type t);
 
 // A sweep: the Cartesian product of the listed values of each axis, each point run `ensemble` times
-// with tap.amplitude_relative_shift = member * perturbation (the chaotic spread of tau_r, issue
-// #2).
+// with tap.amplitude_relative_shift = member * perturbation (the chaotic spread of tau_r). The
+// [sweep] section is the loader's own: its keys (sweep_keys()) configure the sweep and cannot be
+// swept.
 struct SweepAxis {
   std::string key;
   std::vector<Value> values;
@@ -58,6 +92,8 @@ struct SweepSpec {
   std::int64_t jobs = 0;
   std::size_t point_count() const;
 };
+// sweep.ensemble, sweep.perturbation, sweep.jobs.
+std::vector<KeySpec> sweep_keys();
 
 class Case {
  public:
