@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "tapdecay/bsr/cvode.hpp"
-#include "tapdecay/bsr/eulerian.hpp"
+#include "tapdecay/bsr/eulerian_impl.hpp"
 #include "tapdecay/bsr/kernels.hpp"
-#include "tapdecay/bsr/lagrangian.hpp"
+#include "tapdecay/bsr/lagrangian_impl.hpp"
 #include "tapdecay/bsr/settings.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/tap.hpp"

@@ -1,0 +1,438 @@
+// The definitions of EulerianColumn's members (eulerian.hpp), in a header so that a kernel defined
+// outside src/ can be instantiated (bsr/registry.hpp); src/bsr/eulerian.cpp instantiates the
+// built-in kernels.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "tapdecay/bsr/eulerian.hpp"
+#include "tapdecay/bsr/kernels.hpp"
+#include "tapdecay/core/error.hpp"
+
+namespace tapdecay::bsr {
+namespace eulerian_detail {
+
+inline double minmod(double a, double b) {
+  if (a > 0.0 && b > 0.0) return std::min(a, b);
+  if (a < 0.0 && b < 0.0) return std::max(a, b);
+  return 0.0;
+}
+
+inline EulerianGrid validated(EulerianGrid g) {
+  std::vector<std::string> p;
+  if (g.cells < 3) p.push_back("eulerian grid: at least 3 cells needed");
+  if (!(std::isfinite(g.height) && g.height > 0.0))
+    p.push_back("eulerian grid: height must be finite and > 0");
+  if (!(std::isfinite(g.vacuum_density) && g.vacuum_density > 0.0))
+    p.push_back("eulerian grid: vacuum_density must be finite and > 0");
+  if (!p.empty()) throw InputError(p);
+  return g;
+}
+
+}  // namespace eulerian_detail
+
+template <class K>
+EulerianColumn<K>::EulerianColumn(K kernel, WallKernel wall, EulerianGrid grid, double gravity)
+    : kernel_(std::move(kernel)),
+      wall_(std::move(wall)),
+      grid_(eulerian_detail::validated(grid)),
+      n_(grid_.cells),
+      dz_(grid_.height / static_cast<double>(grid_.cells)),
+      g_(gravity),
+      rho_vac_(grid_.vacuum_density),
+      u_(n_),
+      phi_(n_),
+      rho_bar_(n_),
+      force_(n_),
+      slope_rho_(n_),
+      slope_u_(n_),
+      mass_flux_(n_ + 1),
+      mom_flux_(n_ + 1),
+      psi_(n_),
+      base_cons_(n_),
+      base_visc_(n_) {
+  // k_r: the largest j with j dz < r (cells farther apart do not interact).
+  const double r = kernel_.capabilities().radius;
+  std::size_t j = 0;
+  while (j + 1 < n_ && static_cast<double>(j + 1) * dz_ < r) ++j;
+  reach_ = j;
+  if constexpr (K::kind == KernelKind::density) {
+    weights_.resize(reach_ + 1);
+    for (std::size_t i = 0; i <= reach_; ++i)
+      weights_[i] = kernel_.weight(static_cast<double>(i) * dz_);
+  }
+}
+
+template <class K>
+double EulerianColumn<K>::velocity(std::span<const double> y, std::size_t k) const {
+  const double rho = y[2 * k], q = y[2 * k + 1];
+  if (rho >= rho_vac_) return q / rho;
+  return rho > 0.0 ? q * rho / (rho_vac_ * rho_vac_) : 0.0;
+}
+
+template <class K>
+void EulerianColumn<K>::velocities(std::span<const double> y) const {
+  for (std::size_t k = 0; k < n_; ++k) {
+    u_[k] = velocity(y, k);
+    const double rho = y[2 * k], r = rho / rho_vac_;
+    phi_[k] = rho >= rho_vac_ ? 1.0 : (rho > 0.0 ? r * r : 0.0);
+  }
+}
+
+template <class K>
+typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(double wall,
+                                                                        std::span<const double> y,
+                                                                        std::size_t k,
+                                                                        double u) const {
+  // The material of cell k occupies [top - l, top] (heights above the base), packed against the
+  // cell's upper face at the density of the cell above where that is denser: l = dz rho_k/rho_ref.
+  const double top = (static_cast<double>(k) + 1.0) * dz_ - wall;
+  const double hc = wall_.support();
+  if (top - dz_ >= hc) return {};  // the whole cell is above the base's support
+  const double rho = y[2 * k];
+  const double rho_ref = std::max(rho, k + 1 < n_ ? y[2 * (k + 1)] : rho);
+  if (!(rho > 0.0) || !(rho_ref > 0.0)) {  // no material: the value at the top of the cell
+    return {wall_.theta(top, u), wall_.potential(top)};
+  }
+  const double l = dz_ * rho / rho_ref;
+  const double bottom = top - l, upper = std::min(top, hc);
+  if (bottom >= upper) return {};
+  // Two-point Gauss-Legendre on [bottom, min(top, h_c)], where theta is linear and phi_w quadratic
+  // in h (exact), divided by l: the mean over the material interval.
+  const double half = 0.5 * (upper - bottom), mid = 0.5 * (upper + bottom);
+  const double x = half / std::sqrt(3.0);
+  const double scale = half / l;
+  return {scale * (wall_.theta(mid - x, u) + wall_.theta(mid + x, u)),
+          scale * (wall_.potential(mid - x) + wall_.potential(mid + x))};
+}
+
+template <class K>
+std::size_t EulerianColumn<K>::floor_face(const GridFrame& frame) const {
+  if (grid_.base == BaseTreatment::mirror) return 0;
+  const double f = std::floor((frame.wall + wall_.support()) / dz_ - 0.5);
+  return static_cast<std::size_t>(std::clamp(f, 0.0, static_cast<double>(n_ - 1)));
+}
+
+template <class K>
+void EulerianColumn<K>::base_forces(const GridFrame& frame, std::span<const double> y) const {
+  std::fill(psi_.begin(), psi_.end(), 0.0);
+  std::fill(base_cons_.begin(), base_cons_.end(), 0.0);
+  std::fill(base_visc_.begin(), base_visc_.end(), 0.0);
+  if (grid_.base == BaseTreatment::mirror) return;
+  const double hc = wall_.support();
+  // Integral of phi_w over [b, top] within the support (Simpson: exact, phi_w is quadratic).
+  auto integral = [&](double b, double top) {
+    const double t = std::min(top, hc);
+    if (!(b < t)) return 0.0;
+    return (t - b) / 6.0 *
+           (wall_.potential(b) + 4.0 * wall_.potential(0.5 * (b + t)) + wall_.potential(t));
+  };
+  // E_w = sum_k rho_ref,k I(b_k, top_k) (the packed material of "The base": b = top - l,
+  // l = dz rho_k/rho_ref, rho_ref = max(rho_k, rho_k+1)); psi_k = (1/dz) dE_w/d rho_k, J/kg.
+  std::size_t last = 0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double top = (static_cast<double>(k) + 1.0) * dz_ - frame.wall;
+    if (top - dz_ >= hc) break;
+    last = k + 1;
+    const double rho = std::max(y[2 * k], 0.0);
+    const double next = k + 1 < n_ ? std::max(y[2 * (k + 1)], 0.0) : 0.0;
+    if (next > rho) {
+      const double l = dz_ * rho / next, b = top - l;
+      psi_[k] += wall_.potential(b);
+      if (k + 1 < n_) psi_[k + 1] += (integral(b, top) - l * wall_.potential(b)) / dz_;
+    } else {
+      psi_[k] += integral(top - dz_, top) / dz_;
+    }
+  }
+  // Force per unit mass: minus the upwind difference of psi across the open face the cell's
+  // outflow crosses, blended smoothly over |u| ~ 1 mm/s so that the right-hand side stays
+  // continuous (its power differs from -dE_w/dt only for |u| below that scale).
+  const std::size_t floor = floor_face(frame);
+  constexpr double u_blend = 1e-3;  // m/s
+  for (std::size_t k = floor; k < std::min(last + 1, n_); ++k) {
+    const double up = k + 1 < n_ ? psi_[k + 1] - psi_[k] : -psi_[k];
+    const double down = k > floor ? psi_[k] - psi_[k - 1] : 0.0;
+    const double s = 0.5 * (1.0 + std::tanh(u_[k] / u_blend));
+    base_cons_[k] = -(s * up + (1.0 - s) * down) / dz_;
+    const double w = u_[k] - frame.wall_velocity;
+    base_visc_[k] =
+        wall_average(frame.wall, y, k, w).theta - wall_average(frame.wall, y, k, 0.0).theta;
+  }
+}
+
+template <class K>
+void EulerianColumn<K>::smooth(std::span<const double> y) const {
+  if constexpr (K::kind == KernelKind::density) {
+    for (std::size_t k = 0; k < n_; ++k) {
+      double s = weights_[0] * y[2 * k];
+      for (std::size_t j = 1; j <= reach_; ++j) {
+        if (k >= j) s += weights_[j] * y[2 * (k - j)];
+        if (k + j < n_) s += weights_[j] * y[2 * (k + j)];
+      }
+      if (grid_.base == BaseTreatment::mirror)  // images at -(l + 1/2) dz: distance (k + l + 1) dz
+        for (std::size_t l = 0; k + l + 1 <= reach_; ++l) s += weights_[k + l + 1] * y[2 * l];
+      rho_bar_[k] = s * dz_;
+    }
+  } else {
+    for (std::size_t k = 0; k < n_; ++k) rho_bar_[k] = y[2 * k];
+  }
+}
+
+template <class K>
+std::vector<double> EulerianColumn<K>::smoothed_density(std::span<const double> y) const {
+  smooth(y);
+  return rho_bar_;
+}
+
+template <class K>
+int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
+                           std::span<double> ydot) const {
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double rho = y[2 * k], q = y[2 * k + 1];
+    const bool negative = grid_.refuse_negative_density && rho < -rho_vac_;
+    if (negative || !std::isfinite(rho) || !std::isfinite(q)) {
+      std::ostringstream why;
+      why << "eulerian cell " << k << " (z = " << center(k) << " m): rho = " << rho
+          << " kg/m, q = " << q << " kg/s"
+          << (negative ? " (rho below -rho_vac)" : " (not finite)");
+      failure_ = why.str();
+      return 1;
+    }
+  }
+  velocities(y);
+  constexpr bool density = K::kind == KernelKind::density;
+  if constexpr (density) smooth(y);
+
+  // Kernel force per unit mass, each pair once (Theta_lk = -Theta_kl).
+  std::fill(force_.begin(), force_.end(), 0.0);
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double rk = y[2 * k];
+    for (std::size_t j = 1; j <= reach_ && k + j < n_; ++j) {
+      const std::size_t l = k + j;
+      const double rl = y[2 * l];
+      const double weight = phi_[k] * phi_[l];
+      if (weight == 0.0) continue;
+      const double s = -static_cast<double>(j) * dz_;  // z_k - z_l
+      double th;
+      if constexpr (density)
+        th = kernel_.theta(s, u_[k] - u_[l], rho_bar_[k], rho_bar_[l]);
+      else
+        th = kernel_.theta(s, u_[k] - u_[l], 0.0, 0.0);
+      th *= weight;
+      force_[k] += rl * dz_ * th;
+      force_[l] -= rk * dz_ * th;
+    }
+  }
+
+  // The mirror base: cell k and the image of cell l (density rho_l, velocity -u_l, the same
+  // rho_bar) at distance (k + l + 1) dz; the reaction goes into the base.
+  const bool mirror = grid_.base == BaseTreatment::mirror;
+  if (mirror)
+    for (std::size_t k = 0; k <= reach_; ++k)
+      for (std::size_t l = 0; k + l + 1 <= reach_; ++l) {
+        const double weight = phi_[k] * phi_[l];
+        if (weight == 0.0) continue;
+        const double s = static_cast<double>(k + l + 1) * dz_;
+        double th;
+        if constexpr (density)
+          th = kernel_.theta(s, u_[k] + u_[l], rho_bar_[k], rho_bar_[l]);
+        else
+          th = kernel_.theta(s, u_[k] + u_[l], 0.0, 0.0);
+        force_[k] += y[2 * l] * dz_ * weight * th;
+      }
+
+  // Slopes (MUSCL): minmod of rho and of the vacuum-safe u (continuous in the state); 0 in the
+  // first and last cell.
+  const bool muscl = grid_.reconstruction == Reconstruction::muscl;
+  if (muscl) {
+    slope_rho_[0] = slope_rho_[n_ - 1] = slope_u_[0] = slope_u_[n_ - 1] = 0.0;
+    for (std::size_t k = 1; k + 1 < n_; ++k) {
+      const double rm = y[2 * (k - 1)], r0 = y[2 * k], rp = y[2 * (k + 1)];
+      slope_rho_[k] = eulerian_detail::minmod(r0 - rm, rp - r0);
+      slope_u_[k] = eulerian_detail::minmod(u_[k] - u_[k - 1], u_[k + 1] - u_[k]);
+    }
+  }
+  auto left_state = [&](std::size_t k, double& rho, double& u) {  // at the face above cell k
+    rho = y[2 * k];
+    u = u_[k];
+    if (muscl) {
+      rho = std::max(rho + 0.5 * slope_rho_[k], 0.0);
+      u += 0.5 * slope_u_[k];
+    }
+  };
+  auto right_state = [&](std::size_t k, double& rho, double& u) {  // at the face below cell k
+    rho = y[2 * k];
+    u = u_[k];
+    if (muscl) {
+      rho = std::max(rho - 0.5 * slope_rho_[k], 0.0);
+      u -= 0.5 * slope_u_[k];
+    }
+  };
+
+  // Faces: f between cells f - 1 and f; f = 0 the wall at z = 0, f = n the outflow at z = H.
+  mass_flux_[0] = mom_flux_[0] = 0.0;
+  if (mirror) {  // the face z = 0 between cell 0 and its image (rho_0, -u_0): M = 0
+    double rr, ur;
+    right_state(0, rr, ur);
+    mom_flux_[0] = rr * std::max(-ur, 0.0) * (-ur) + rr * std::min(ur, 0.0) * ur;
+  }
+  // The base's floor (wall-kernel base): no mass crosses the faces more than half a cell below
+  // the base's contact distance h_c, so nothing enters the cells deep inside the support, where
+  // any mass that the upwind flux carries in would take the spring's energy without the spring
+  // having done work on it (docs/bsr.md, "Eq. 17 on the Eulerian grid").
+  const std::size_t floor = floor_face(frame);
+  for (std::size_t f = 1; f < n_; ++f) {
+    if (f <= floor) {
+      mass_flux_[f] = mom_flux_[f] = 0.0;
+      continue;
+    }
+    double rl, ul, rr, ur;
+    left_state(f - 1, rl, ul);
+    right_state(f, rr, ur);
+    const double ml = rl * std::max(ul, 0.0), mr = rr * std::min(ur, 0.0);
+    mass_flux_[f] = ml + mr;
+    mom_flux_[f] = ml * ul + mr * ur;
+  }
+  {
+    double rl, ul;
+    left_state(n_ - 1, rl, ul);
+    const double ml = rl * std::max(ul, 0.0);
+    mass_flux_[n_] = ml;
+    mom_flux_[n_] = ml * ul;
+  }
+
+  base_forces(frame, y);
+  const double inv_dz = 1.0 / dz_;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double rho = y[2 * k];
+    // The grid's frame accelerates at A: its pseudo-force -A joins gravity.
+    const double external = -g_ - frame.acceleration + base_cons_[k] + base_visc_[k];
+    ydot[2 * k] = (mass_flux_[k] - mass_flux_[k + 1]) * inv_dz;
+    // Below the floor phi_k < 1 switches gravity and the base off (the interactions in F already
+    // carry phi_k phi_l), so that q/rho stays bounded as rho -> 0 (see the header).
+    ydot[2 * k + 1] =
+        (mom_flux_[k] - mom_flux_[k + 1]) * inv_dz + rho * (force_[k] + phi_[k] * external);
+  }
+  return 0;
+}
+
+template <class K>
+NodeEnergies EulerianColumn<K>::energies(const GridFrame& frame, std::span<const double> y) const {
+  NodeEnergies e;
+  const bool mirror = grid_.base == BaseTreatment::mirror;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double m = y[2 * k] * dz_, z = center(k);
+    // The lab frame: u = u' + V, z = z' + X.
+    e.kinetic += 0.5 * y[2 * k + 1] * velocity(y, k) * dz_ + y[2 * k + 1] * dz_ * frame.velocity +
+                 0.5 * m * frame.velocity * frame.velocity;
+    e.gravitational += m * g_ * (z + frame.position);
+    if (!mirror) e.wall += m * wall_average(frame.wall, y, k, 0.0).potential;
+  }
+  if constexpr (K::kind == KernelKind::density) {
+    smooth(y);
+    for (std::size_t k = 0; k < n_; ++k)
+      e.interaction += y[2 * k] * dz_ * kernel_.internal_energy(rho_bar_[k]);
+  } else {
+    const double phi0 = kernel_.pair_potential(0.0);
+    for (std::size_t k = 0; k < n_; ++k) {
+      const double mk = y[2 * k] * dz_;
+      if (mk == 0.0) continue;
+      e.interaction += 0.5 * mk * mk * phi0;
+      for (std::size_t j = 1; j <= reach_ && k + j < n_; ++j)
+        e.interaction +=
+            mk * y[2 * (k + j)] * dz_ * kernel_.pair_potential(static_cast<double>(j) * dz_);
+      if (mirror)  // half the energy of each cell-image pair
+        for (std::size_t l = 0; k + l + 1 <= reach_; ++l)
+          e.interaction += 0.5 * mk * y[2 * l] * dz_ *
+                           kernel_.pair_potential(static_cast<double>(k + l + 1) * dz_);
+    }
+  }
+  return e;
+}
+
+template <class K>
+double EulerianColumn<K>::power(const GridFrame& frame, std::span<const double> y) const {
+  if (grid_.base == BaseTreatment::mirror) return std::nan("");
+  velocities(y);
+  constexpr bool density = K::kind == KernelKind::density;
+  if constexpr (density) smooth(y);
+  base_forces(frame, y);
+  double p = 0.0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double mk = y[2 * k] * dz_;
+    // The base (lab velocities u = u' + V, v_b = V + wall_velocity), as in rhs().
+    p += phi_[k] * mk *
+         ((u_[k] + frame.velocity) * base_visc_[k] +
+          (frame.velocity + frame.wall_velocity) * base_cons_[k]);
+    for (std::size_t j = 1; j <= reach_ && k + j < n_; ++j) {
+      const std::size_t l = k + j;
+      const double weight = phi_[k] * phi_[l];
+      if (weight == 0.0) continue;
+      const double s = -static_cast<double>(j) * dz_, du = u_[k] - u_[l];
+      const double th = density ? kernel_.theta_viscous(s, du, rho_bar_[k], rho_bar_[l])
+                                : kernel_.theta_viscous(s, du, 0.0, 0.0);
+      p += weight * mk * y[2 * l] * dz_ * du * th;
+    }
+  }
+  return p;
+}
+
+template <class K>
+double EulerianColumn<K>::total_mass(std::span<const double> y) const {
+  double m = 0.0;
+  for (std::size_t k = 0; k < n_; ++k) m += y[2 * k];
+  return m * dz_;
+}
+
+template <class K>
+double EulerianColumn<K>::momentum(std::span<const double> y) const {
+  double p = 0.0;
+  for (std::size_t k = 0; k < n_; ++k) p += y[2 * k + 1];
+  return p * dz_;
+}
+
+template <class K>
+double EulerianColumn<K>::center_of_mass(std::span<const double> y) const {
+  double m = 0.0, mz = 0.0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    m += y[2 * k];
+    mz += y[2 * k] * center(k);
+  }
+  return mz / m;
+}
+
+template <class K>
+double EulerianColumn<K>::outflow_rate(std::span<const double> y) const {
+  const std::size_t k = n_ - 1;
+  return y[2 * k] * std::max(velocity(y, k), 0.0);
+}
+
+template <class K>
+long EulerianColumn<K>::band() const {
+  const std::size_t flux = grid_.reconstruction == Reconstruction::muscl ? 2 : 1;
+  const std::size_t kernel = K::kind == KernelKind::density ? 2 * reach_ : reach_;
+  const std::size_t c = std::max(flux, kernel);
+  return static_cast<long>(std::min(2 * c + 1, 2 * n_ - 1));
+}
+
+template <class K>
+std::vector<double> EulerianColumn<K>::constraints() const {
+  std::vector<double> c(2 * n_, 0.0);
+  for (std::size_t k = 0; k < n_; ++k) c[2 * k] = 1.0;
+  return c;
+}
+
+template <class K>
+std::vector<double> EulerianColumn<K>::absolute_tolerances(double atol_rho, double atol_q) const {
+  std::vector<double> a(2 * n_);
+  for (std::size_t k = 0; k < n_; ++k) {
+    a[2 * k] = atol_rho;
+    a[2 * k + 1] = atol_q;
+  }
+  return a;
+}
+
+}  // namespace tapdecay::bsr
