@@ -1,9 +1,14 @@
-// The tap: the motion of the base (DESIGN.md section 2), shared by the DEM and the continuum
-// engines. The waveform is pluggable: add a class here and one line in make_waveform().
+// The tap: the motion of the base, shared by the DEM and the continuum engines (docs/model.md).
+// The waveforms form a registry by name: a new waveform is a class (a new file) plus one line in
+// the built-in table of src/core/tap.cpp, or a register_waveform() call at run time (a test, a
+// plug-in). tap.waveform takes its choices from waveform_names().
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace tapdecay::core {
 
@@ -68,6 +73,22 @@ class LaunchVelocity final : public Waveform {
   double v_peak_;
 };
 
+// Builds a waveform of tap frequency f [Hz] and amplitude A [m].
+using WaveformFactory =
+    std::function<std::unique_ptr<Waveform>(double frequency, double amplitude)>;
+
+// Adds a waveform under a new name (doc: one line for tapdecay schema). Throws
+// std::invalid_argument for an empty or already registered name or an empty factory. Thread-safe.
+void register_waveform(std::string name, WaveformFactory factory, std::string doc);
+
+// The registered names, in registration order (the built-ins first: half_sine, raised_cosine,
+// launch_velocity).
+std::vector<std::string> waveform_names();
+
+// The doc line a waveform was registered with; throws std::invalid_argument for an unknown name.
+std::string waveform_doc(std::string_view name);
+
+// The waveform registered as name; throws std::invalid_argument naming the registered choices.
 std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency, double amplitude);
 
 }  // namespace tapdecay::core
