@@ -200,13 +200,7 @@ SweepFits fit_points(const std::vector<std::string>& keys,
     auto fixed_gamma_fit = [&](double gamma, double& beta, double& beta_err) {
       if (!(std::isfinite(gamma) && data.n.size() >= 3)) return;
       try {
-        Eigen::VectorXd p0(2);
-        p0 << std::max(data.tau.front() - gamma, 1e-3), 1.0;
-        const auto r = theory::least_squares(
-            [gamma](double n, const Eigen::VectorXd& p) {
-              return p[0] / std::pow(n, p[1]) + gamma;
-            },
-            data.n, data.tau, data.sigma, p0);
+        const auto r = theory::fit_rest_time_fixed_gamma(data.n, data.tau, data.sigma, gamma);
         if (r.converged) {
           beta = r.params[1];
           beta_err = r.std_errors[1];

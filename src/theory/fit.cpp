@@ -153,9 +153,10 @@ void check_rest_time_set(const std::vector<double>& n, const std::string& where)
 
 }  // namespace
 
-FitResult least_squares_residuals(const ResidualFunction& residuals, int n_residuals,
-                                  Eigen::VectorXd p0, const FitOptions& options) {
-  const Eigen::Index np = p0.size();
+namespace {
+
+void check_lm_arguments(Eigen::Index np, const Eigen::VectorXd& p0, int n_residuals,
+                        const FitOptions& options) {
   if (np < 1) invalid("no parameters");
   if (!p0.allFinite()) invalid("non-finite start parameters");
   if (n_residuals - np < 1) {
@@ -164,153 +165,190 @@ FitResult least_squares_residuals(const ResidualFunction& residuals, int n_resid
   }
   if (options.max_iterations < 1) invalid("max_iterations must be >= 1");
   if (!(options.tolerance > 0.0 && options.tolerance < 1.0)) invalid("tolerance must be in (0, 1)");
+}
 
-  const double tol = options.tolerance;
-  FitResult res;
-  res.dof = n_residuals - static_cast<int>(np);
-  Eigen::VectorXd p = std::move(p0);
+void set_undefined_covariance(Eigen::Index np, FitResult& res) {
+  res.covariance = Eigen::MatrixXd::Constant(np, np, kNaN);
+  res.std_errors = Eigen::VectorXd::Constant(np, kNaN);
+}
 
-  auto evaluate = [&](const Eigen::VectorXd& q, Eigen::VectorXd& r) {
-    r = residuals(q);
-    if (r.size() != n_residuals) {
+// Classic Levenberg-Marquardt with Marquardt's diagonal scaling D (column norms of J, kept at
+// their running maximum as in MINPACK): each step solves
+//   min |J delta + r|^2 + lambda |D delta|^2
+// by QR of the stacked system [J; sqrt(lambda) D]. lambda shrinks by 10 after a step that lowers
+// chi2 and grows by 10 after one that does not.
+class LevenbergMarquardt {
+ public:
+  LevenbergMarquardt(const ResidualFunction& residuals, int n_residuals, Eigen::VectorXd p0,
+                     const FitOptions& options)
+      : residuals_(residuals),
+        n_residuals_(n_residuals),
+        options_(options),
+        tol_(options.tolerance),
+        np_(p0.size()),
+        p_(std::move(p0)),
+        scale_(Eigen::VectorXd::Zero(np_)) {
+    res_.dof = n_residuals - static_cast<int>(np_);
+  }
+
+  FitResult run() {
+    if (!evaluate(p_, r_)) {
+      res_.params = p_;
+      res_.chi2 = res_.reduced_chi2 = kNaN;
+      set_undefined_covariance(np_, res_);
+      res_.message = "residuals not finite at the start parameters";
+      return res_;
+    }
+    chi2_ = r_.squaredNorm();
+    bool need_jacobian = true;
+    while (true) {
+      if (need_jacobian) {
+        if (refresh_jacobian()) break;
+        need_jacobian = false;
+      }
+      if (res_.iterations >= options_.max_iterations) {
+        res_.message = "maximum number of iterations (" + std::to_string(options_.max_iterations) +
+                       ") reached";
+        break;
+      }
+      ++res_.iterations;
+      if (step(need_jacobian)) break;
+    }
+    res_.params = p_;
+    res_.chi2 = r_.squaredNorm();
+    res_.reduced_chi2 = res_.chi2 / res_.dof;
+    if (jacobian_ok_) {
+      set_covariance(jac_, options_, res_);
+    } else {
+      set_undefined_covariance(np_, res_);
+    }
+    return res_;
+  }
+
+ private:
+  bool evaluate(const Eigen::VectorXd& q, Eigen::VectorXd& r) const {
+    r = residuals_(q);
+    if (r.size() != n_residuals_) {
       invalid("residual function returned " + std::to_string(r.size()) + " values, expected " +
-              std::to_string(n_residuals));
+              std::to_string(n_residuals_));
     }
     return r.allFinite();
-  };
-  auto finish = [&](const Eigen::VectorXd& r) {
-    res.params = p;
-    res.chi2 = r.squaredNorm();
-    res.reduced_chi2 = res.chi2 / res.dof;
-  };
-
-  Eigen::VectorXd r;
-  if (!evaluate(p, r)) {
-    res.params = p;
-    res.chi2 = res.reduced_chi2 = kNaN;
-    res.covariance = Eigen::MatrixXd::Constant(np, np, kNaN);
-    res.std_errors = Eigen::VectorXd::Constant(np, kNaN);
-    res.message = "residuals not finite at the start parameters";
-    return res;
   }
-  double chi2 = r.squaredNorm();
 
-  // Classic Levenberg-Marquardt with Marquardt's diagonal scaling D (column norms of J, kept at
-  // their running maximum as in MINPACK): each step solves
-  //   min |J delta + r|^2 + lambda |D delta|^2
-  // by QR of the stacked system [J; sqrt(lambda) D]. lambda shrinks by 10 after a step that lowers
-  // chi2 and grows by 10 after one that does not.
-  Eigen::MatrixXd jac;
-  Eigen::VectorXd scale = Eigen::VectorXd::Zero(np);
-  double lambda = 1e-3;
-  bool need_jacobian = true;
-  bool jacobian_ok = false;
-  while (true) {
-    if (need_jacobian) {
-      jacobian_ok = numerical_jacobian(residuals, p, r, jac);
-      if (!jacobian_ok) {
-        res.message = "Jacobian not finite";
-        break;
-      }
-      scale = scale.cwiseMax(jac.colwise().norm().transpose());
-      for (Eigen::Index j = 0; j < np; ++j) {
-        if (scale[j] == 0.0) scale[j] = 1.0;
-      }
-      need_jacobian = false;
-      if (chi2 == 0.0) {
-        res.converged = true;
-        res.message = "exact fit (chi2 = 0)";
-        break;
-      }
-      // Gradient test: cosine between r and each column of J.
-      const Eigen::VectorXd grad = jac.transpose() * r;
-      const double rnorm = std::sqrt(chi2);
-      double cosine = 0.0;
-      for (Eigen::Index j = 0; j < np; ++j) {
-        const double cn = jac.col(j).norm();
-        if (cn > 0.0) cosine = std::max(cosine, std::abs(grad[j]) / (cn * rnorm));
-      }
-      if (cosine <= tol) {
-        res.converged = true;
-        res.message = "gradient below tolerance";
-        break;
-      }
+  // J at p, the scaling D and the stopping tests that need J; true: stop.
+  bool refresh_jacobian() {
+    jacobian_ok_ = numerical_jacobian(residuals_, p_, r_, jac_);
+    if (!jacobian_ok_) {
+      res_.message = "Jacobian not finite";
+      return true;
     }
-    if (res.iterations >= options.max_iterations) {
-      res.message =
-          "maximum number of iterations (" + std::to_string(options.max_iterations) + ") reached";
-      break;
+    scale_ = scale_.cwiseMax(jac_.colwise().norm().transpose());
+    for (Eigen::Index j = 0; j < np_; ++j) {
+      if (scale_[j] == 0.0) scale_[j] = 1.0;
     }
-    ++res.iterations;
+    if (chi2_ == 0.0) {
+      res_.converged = true;
+      res_.message = "exact fit (chi2 = 0)";
+      return true;
+    }
+    // Gradient test: cosine between r and each column of J.
+    const Eigen::VectorXd grad = jac_.transpose() * r_;
+    const double rnorm = std::sqrt(chi2_);
+    double cosine = 0.0;
+    for (Eigen::Index j = 0; j < np_; ++j) {
+      const double cn = jac_.col(j).norm();
+      if (cn > 0.0) cosine = std::max(cosine, std::abs(grad[j]) / (cn * rnorm));
+    }
+    if (cosine <= tol_) {
+      res_.converged = true;
+      res_.message = "gradient below tolerance";
+      return true;
+    }
+    return false;
+  }
 
-    const Eigen::Index m = jac.rows();
-    Eigen::MatrixXd stacked(m + np, np);
-    stacked.topRows(m) = jac;
-    stacked.bottomRows(np) = (std::sqrt(lambda) * scale).asDiagonal();
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m + np);
-    rhs.head(m) = -r;
+  // One damped step; need_jacobian is set when it is accepted. True: stop.
+  bool step(bool& need_jacobian) {
+    const Eigen::Index m = jac_.rows();
+    Eigen::MatrixXd stacked(m + np_, np_);
+    stacked.topRows(m) = jac_;
+    stacked.bottomRows(np_) = (std::sqrt(lambda_) * scale_).asDiagonal();
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(m + np_);
+    rhs.head(m) = -r_;
     const Eigen::VectorXd delta = stacked.colPivHouseholderQr().solve(rhs);
 
-    const double predicted = chi2 - (r + jac * delta).squaredNorm();
-    const double step_norm = scale.cwiseProduct(delta).norm();
-    const bool step_small = step_norm <= tol * (scale.cwiseProduct(p).norm() + tol);
+    const double predicted = chi2_ - (r_ + jac_ * delta).squaredNorm();
+    const double step_norm = scale_.cwiseProduct(delta).norm();
+    const bool step_small = step_norm <= tol_ * (scale_.cwiseProduct(p_).norm() + tol_);
 
-    Eigen::VectorXd p_new = p + delta;
+    Eigen::VectorXd p_new = p_ + delta;
     Eigen::VectorXd r_new;
     const bool finite = p_new.allFinite() && evaluate(p_new, r_new);
     const double chi2_new = finite ? r_new.squaredNorm() : std::numeric_limits<double>::infinity();
-
-    if (chi2_new < chi2) {
-      const double actual = chi2 - chi2_new;
-      p = std::move(p_new);
-      r = std::move(r_new);
-      chi2 = chi2_new;
-      lambda = std::max(lambda / 10.0, 1e-12);
-      need_jacobian = true;
-      if (actual <= tol * (chi2 + actual) && predicted <= tol * (chi2 + actual)) {
-        res.converged = true;
-        res.message = "relative chi2 reduction below tolerance";
-      } else if (step_small) {
-        res.converged = true;
-        res.message = "relative step below tolerance";
-      }
-      if (res.converged) {
-        jacobian_ok = numerical_jacobian(residuals, p, r, jac);
-        if (!jacobian_ok) {
-          res.converged = false;
-          res.message = "Jacobian not finite at the solution";
-        }
-        break;
-      }
-    } else {
-      // No decrease. At the minimum (to rounding) the model predicts no reduction either, or the
-      // damped step no longer moves p.
-      if (predicted <= tol * chi2) {
-        res.converged = true;
-        res.message = "predicted chi2 reduction below tolerance";
-        break;
-      }
-      if (step_small) {
-        res.converged = true;
-        res.message = "relative step below tolerance";
-        break;
-      }
-      lambda *= 10.0;
-      if (lambda > 1e20) {
-        res.message = "chi2 cannot be reduced (damping parameter overflow)";
-        break;
-      }
+    if (chi2_new < chi2_)
+      return accept(std::move(p_new), std::move(r_new), chi2_new, predicted, step_small,
+                    need_jacobian);
+    // No decrease. At the minimum (to rounding) the model predicts no reduction either, or the
+    // damped step no longer moves p.
+    if (predicted <= tol_ * chi2_)
+      return stop_converged("predicted chi2 reduction below tolerance");
+    if (step_small) return stop_converged("relative step below tolerance");
+    lambda_ *= 10.0;
+    if (lambda_ > 1e20) {
+      res_.message = "chi2 cannot be reduced (damping parameter overflow)";
+      return true;
     }
+    return false;
   }
 
-  finish(r);
-  if (jacobian_ok) {
-    set_covariance(jac, options, res);
-  } else {
-    res.covariance = Eigen::MatrixXd::Constant(np, np, kNaN);
-    res.std_errors = Eigen::VectorXd::Constant(np, kNaN);
+  bool accept(Eigen::VectorXd p_new, Eigen::VectorXd r_new, double chi2_new, double predicted,
+              bool step_small, bool& need_jacobian) {
+    const double actual = chi2_ - chi2_new;
+    p_ = std::move(p_new);
+    r_ = std::move(r_new);
+    chi2_ = chi2_new;
+    lambda_ = std::max(lambda_ / 10.0, 1e-12);
+    need_jacobian = true;
+    if (actual <= tol_ * (chi2_ + actual) && predicted <= tol_ * (chi2_ + actual)) {
+      res_.converged = true;
+      res_.message = "relative chi2 reduction below tolerance";
+    } else if (step_small) {
+      res_.converged = true;
+      res_.message = "relative step below tolerance";
+    }
+    if (!res_.converged) return false;
+    jacobian_ok_ = numerical_jacobian(residuals_, p_, r_, jac_);
+    if (!jacobian_ok_) {
+      res_.converged = false;
+      res_.message = "Jacobian not finite at the solution";
+    }
+    return true;
   }
-  return res;
+
+  bool stop_converged(const char* message) {
+    res_.converged = true;
+    res_.message = message;
+    return true;
+  }
+
+  const ResidualFunction& residuals_;
+  int n_residuals_;
+  const FitOptions& options_;
+  double tol_;
+  Eigen::Index np_;
+  Eigen::VectorXd p_, r_, scale_;
+  Eigen::MatrixXd jac_;
+  double chi2_ = 0.0, lambda_ = 1e-3;
+  bool jacobian_ok_ = false;
+  FitResult res_;
+};
+
+}  // namespace
+
+FitResult least_squares_residuals(const ResidualFunction& residuals, int n_residuals,
+                                  Eigen::VectorXd p0, const FitOptions& options) {
+  check_lm_arguments(p0.size(), p0, n_residuals, options);
+  return LevenbergMarquardt(residuals, n_residuals, std::move(p0), options).run();
 }
 
 FitResult least_squares(const Model& model, const std::vector<double>& x,
@@ -361,6 +399,19 @@ FitResult fit_rest_time(const std::vector<double>& n, const std::vector<double>&
   }
   const Model model = [](double x, const Eigen::VectorXd& p) {
     return rest_time_model(x, p[0], p[1], p[2]);
+  };
+  return least_squares(model, n, tau, sigma, p0, options);
+}
+
+FitResult fit_rest_time_fixed_gamma(const std::vector<double>& n, const std::vector<double>& tau,
+                                    const std::vector<double>& sigma, double gamma,
+                                    const FitOptions& options) {
+  if (!std::isfinite(gamma)) invalid("fit_rest_time_fixed_gamma: gamma must be finite");
+  if (n.size() < 3) invalid("fit_rest_time_fixed_gamma: needs at least 3 points for 2 parameters");
+  Eigen::VectorXd p0(2);
+  p0 << std::max(tau.front() - gamma, 1e-3), 1.0;
+  const Model model = [gamma](double x, const Eigen::VectorXd& p) {
+    return rest_time_model(x, p[0], p[1], gamma);
   };
   return least_squares(model, n, tau, sigma, p0, options);
 }

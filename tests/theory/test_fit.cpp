@@ -219,6 +219,25 @@ TEST(FitRestTime, InvalidInputs) {
   EXPECT_THROW(th::fit_rest_time({2, 2, 2, 2, 2, 2}, tau, {}), std::invalid_argument);
 }
 
+TEST(FitRestTimeFixedGamma, ExactDataRecoveredAndGammaKept) {
+  // tau = 1.7 / N^0.9 + 0.38 with gamma held at 0.38: alpha = 1.7, beta = 0.9 exactly.
+  std::vector<double> n, tau;
+  for (double x : {1.0, 2.0, 4.0, 7.0, 12.0, 20.0}) {
+    n.push_back(x);
+    tau.push_back(1.7 / std::pow(x, 0.9) + 0.38);
+  }
+  const th::FitResult r = th::fit_rest_time_fixed_gamma(n, tau, {}, 0.38);
+  ASSERT_TRUE(r.converged) << r.message;
+  ASSERT_EQ(r.params.size(), 2);
+  EXPECT_NEAR(r.params[0], 1.7, 1e-8);
+  EXPECT_NEAR(r.params[1], 0.9, 1e-8);
+  EXPECT_EQ(r.dof, 4);
+  // A wrong gamma cannot be absorbed: the fit is worse than with the true one.
+  EXPECT_GT(th::fit_rest_time_fixed_gamma(n, tau, {}, 0.2).chi2, 1e3 * r.chi2 + 1e-12);
+  EXPECT_THROW(th::fit_rest_time_fixed_gamma({1, 2}, {1, 2}, {}, 0.1), std::invalid_argument);
+  EXPECT_THROW(th::fit_rest_time_fixed_gamma(n, tau, {}, std::nan("")), std::invalid_argument);
+}
+
 TEST(FitRestTimeSharedBeta, ExactAndNoisy) {
   const double beta = 0.84;
   const std::vector<double> alphas{5.0, 20.0, 80.0}, gammas{0.1, 0.4, 1.5};

@@ -58,6 +58,12 @@ double rest_time_model(double n, double alpha, double beta, double gamma);
 FitResult fit_rest_time(const std::vector<double>& n, const std::vector<double>& tau,
                         const std::vector<double>& sigma, const FitOptions& options = {});
 
+// Eq. 5 with gamma held at a given value (e.g. the theory's, Eq. 7), params (alpha, beta), started
+// at alpha = max(tau_0 - gamma, 1e-3), beta = 1. sigma empty = unweighted. Needs at least 3 points.
+FitResult fit_rest_time_fixed_gamma(const std::vector<double>& n, const std::vector<double>& tau,
+                                    const std::vector<double>& sigma, double gamma,
+                                    const FitOptions& options = {});
+
 // One data set for the joint fit (sigma empty = unweighted).
 struct RestTimeSet {
   std::vector<double> n, tau, sigma;
