@@ -146,21 +146,16 @@ class SeriesWriter final : public dem::Observer {
 };
 
 // The theory beside the measurement (Eq. 5, 7, 12, 15): as the paper means it (v_peak), as printed,
-// and with the measured launch speed.
+// and with the measured launch speed. rec.v_peak is the run's waveform's peak_velocity(), so this
+// is theory::tap_of(waveform, g) for every waveform.
 void add_theory(RunRecord& rec) {
-  const theory::Tap tap{rec.frequency, rec.amplitude, rec.gravity};
-  const double thr = rec.threshold;
   if (rec.restitution < 1.0) {
-    rec.theory_tau_r = theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr).tau_r;
-    rec.theory_tau_r_printed =
-        theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr, theory::Variant::printed)
-            .tau_r;
-    rec.theory_tau_r_launch =
-        std::isfinite(rec.launch_velocity) && rec.launch_velocity > 0
-            ? theory::rest_time_1d(rec.n_particles, rec.restitution, tap, thr,
-                                   theory::Variant::self_consistent, rec.launch_velocity)
-                  .tau_r
-            : std::nan("");
+    const auto p = theory::rest_time_predictions(rec.n_particles, rec.restitution,
+                                                 theory::Tap{rec.v_peak, rec.gravity},
+                                                 rec.threshold, rec.launch_velocity);
+    rec.theory_tau_r = p.self_consistent.tau_r;
+    rec.theory_tau_r_printed = p.printed.tau_r;
+    rec.theory_tau_r_launch = p.launch.tau_r;
   } else {
     rec.theory_tau_r = rec.theory_tau_r_printed = rec.theory_tau_r_launch =
         std::numeric_limits<double>::infinity();

@@ -73,12 +73,13 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
     for (std::size_t k = 0; k < keys.size(); ++k)
       if (keys[k] != kNKey) set_key.push_back(core::format_value(pt.swept[k]));
     pt.set = set_of.emplace(set_key, set_of.size()).first->second;
-    const RunRecord* any = nullptr;
+    const RunRecord *any = nullptr, *first = nullptr;
     std::vector<double> taus, launches, emax;
     for (const auto* r : rows) {
       ++pt.n_members;
       if (r->record.status == "failed") continue;
       any = &r->record;
+      if (!first) first = any;
       if (r->record.status == "at_rest") {
         ++pt.n_at_rest;
         taus.push_back(r->record.tau_r);
@@ -111,24 +112,24 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
       pt.gravity = any->gravity;
       pt.threshold = any->threshold;
       pt.v_peak = any->v_peak;
-      // Theory at the unperturbed amplitude (Eq. 5, 7, 12, 15).
-      const theory::Tap tap{pt.frequency, pt.amplitude_over_d * pt.diameter, pt.gravity};
-      const int n = static_cast<int>(pt.n_particles);
+      // Theory at the unperturbed amplitude A = (A/d) d (Eq. 5, 7, 12, 15), fed the peak speed of
+      // the runs' waveform (their v_peak, theory::tap_of), scaled from the first member's
+      // amplitude to A: v_peak is proportional to A for every waveform (exactly v_peak when the
+      // first member is unperturbed, as in every sweep).
+      const double a0 = pt.amplitude_over_d * pt.diameter;
+      const theory::Tap tap{first->v_peak * (a0 / first->amplitude), pt.gravity};
       if (pt.restitution < 1.0) {
-        const auto sc = theory::rest_time_1d(n, pt.restitution, tap, pt.threshold);
-        pt.theory_alpha = sc.alpha;
-        pt.theory_gamma = sc.gamma;
-        pt.theory_tau_r = sc.tau_r;
-        pt.theory_tau_r_printed =
-            theory::rest_time_1d(n, pt.restitution, tap, pt.threshold, theory::Variant::printed)
-                .tau_r;
-        if (std::isfinite(pt.launch_velocity_mean) && pt.launch_velocity_mean > 0) {
-          const auto la =
-              theory::rest_time_1d(n, pt.restitution, tap, pt.threshold,
-                                   theory::Variant::self_consistent, pt.launch_velocity_mean);
-          pt.theory_alpha_launch = la.alpha;
-          pt.theory_gamma_launch = la.gamma;
-          pt.theory_tau_r_launch = la.tau_r;
+        const auto th =
+            theory::rest_time_predictions(static_cast<int>(pt.n_particles), pt.restitution, tap,
+                                          pt.threshold, pt.launch_velocity_mean);
+        pt.theory_alpha = th.self_consistent.alpha;
+        pt.theory_gamma = th.self_consistent.gamma;
+        pt.theory_tau_r = th.self_consistent.tau_r;
+        pt.theory_tau_r_printed = th.printed.tau_r;
+        if (std::isfinite(th.launch.tau_r)) {
+          pt.theory_alpha_launch = th.launch.alpha;
+          pt.theory_gamma_launch = th.launch.gamma;
+          pt.theory_tau_r_launch = th.launch.tau_r;
         }
       }
     } else {

@@ -1,7 +1,8 @@
 // tapdecay: the command-line interface.
 //   tapdecay run CASE.toml [--set key=value ...]      one run: HDF5 file + summary
 //   tapdecay sweep CASE.toml [--jobs N] [--force]     a sweep: run files + results table + fits
-//   tapdecay theory [CASE.toml] [--n LIST]            the paper's predictions for a case
+//   tapdecay theory [CASE.toml] [--n LIST] [--json]   the paper's predictions for a case
+//   tapdecay fit TABLE.csv [--absolute-sigma]         Eq. 5 fitted to (n, tau, sigma) sets, JSON
 //   tapdecay check CASE.toml                          validate and print the resolved case
 //   tapdecay schema [--markdown]                      every case key with its range and default
 //   tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored trajectories
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include <fmt/format.h>
@@ -21,6 +23,8 @@
 #include "tapdecay/bridge/record.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/core/tap.hpp"
+#include "tapdecay/theory/commands.hpp"
 #include "tapdecay/theory/theory.hpp"
 #include "tapdecay/version.hpp"
 
@@ -99,40 +103,78 @@ std::vector<int> parse_n_list(const std::string& text) {
   return out;
 }
 
+// The theory's input for a case: the case's waveform at its unperturbed amplitude (theory::tap_of).
+theory::TheoryQuery theory_query(const core::Case& c, const std::string& n_list,
+                                 double launch_factor, double packing_fraction) {
+  theory::TheoryQuery q;
+  q.diameter = c.real("particles.diameter");
+  q.waveform = c.string("tap.waveform");
+  q.frequency = c.real("tap.frequency");
+  q.amplitude = c.real("tap.amplitude_over_d") * q.diameter;
+  q.tap = theory::tap_of(*core::make_waveform(q.waveform, q.frequency, q.amplitude),
+                         c.real("scene.gravity"));
+  q.restitution = c.real("contact.restitution");
+  q.threshold = c.real("protocol.rest_threshold");
+  const double v_peak = theory::peak_velocity(q.tap);
+  q.launch_velocity = launch_factor > 0 ? launch_factor * v_peak : (1.0 + q.restitution) * v_peak;
+  q.friction = c.real("contact.friction");
+  q.wall_restitution = c.real("walls.restitution");
+  q.width = c.real("scene.width_x_over_d") * q.diameter;
+  q.packing_fraction = packing_fraction > 0 ? packing_fraction : std::nan("");
+  q.n = parse_n_list(n_list);
+  return q;
+}
+
 int cmd_theory(const std::string& file, const std::vector<std::string>& sets,
-               const std::string& n_list, double launch_factor) {
+               const std::string& n_list, double launch_factor, double packing_fraction, bool json,
+               bool eval) {
+  if (eval) {
+    theory::evaluate_lines(std::cin, std::cout);
+    return kExitOk;
+  }
   const core::Case c = load(file, sets).without_sweep();
-  const double eps = c.real("contact.restitution");
-  const double d = c.real("particles.diameter");
-  const theory::Tap tap{c.real("tap.frequency"), c.real("tap.amplitude_over_d") * d,
-                        c.real("scene.gravity")};
-  const double thr = c.real("protocol.rest_threshold");
-  const double v_peak = theory::peak_velocity(tap);
-  const double v_launch = launch_factor > 0 ? launch_factor * v_peak : (1.0 + eps) * v_peak;
+  const theory::TheoryQuery q = theory_query(c, n_list, launch_factor, packing_fraction);
+  if (json) {
+    std::printf("%s", theory::predictions_json(q).c_str());
+    return kExitOk;
+  }
+  const double eps = q.restitution, thr = q.threshold, v_peak = theory::peak_velocity(q.tap);
   std::printf("eps = %g, A/d = %g (A = %g m), f = %g Hz, g = %g, threshold E_r/E0 = %g\n", eps,
-              c.real("tap.amplitude_over_d"), tap.amplitude, tap.frequency, tap.gravity, thr);
+              c.real("tap.amplitude_over_d"), q.amplitude, q.frequency, q.tap.gravity, thr);
   std::printf("v_peak = %.6g m/s; launch speed for the last columns: %.4g v_peak\n", v_peak,
-              v_launch / v_peak);
+              q.launch_velocity / v_peak);
   if (eps >= 1.0) {
     std::printf("eps = 1: no dissipation, tau_r is infinite\n");
     return kExitOk;
   }
-  const auto sc1 = theory::rest_time_1d(1, eps, tap, thr);
-  const auto pr1 = theory::rest_time_1d(1, eps, tap, thr, theory::Variant::printed);
-  const auto la1 =
-      theory::rest_time_1d(1, eps, tap, thr, theory::Variant::self_consistent, v_launch);
+  const auto p1 = theory::rest_time_predictions(1, eps, q.tap, thr, q.launch_velocity);
   std::printf("self-consistent: gamma = %.6g s, n_r = %.6g, alpha = %.6g s (Eq. 7, 11, 15)\n",
-              sc1.gamma, sc1.n_r, sc1.alpha);
+              p1.self_consistent.gamma, p1.self_consistent.n_r, p1.self_consistent.alpha);
   std::printf("as printed:      gamma = %.6g s, n_r = %.6g, alpha = %.6g s (Eq. 12, 15, 21)\n",
-              pr1.gamma, pr1.n_r, pr1.alpha);
-  std::printf("launch-corrected gamma = %.6g s, n_r = %.6g, alpha = %.6g s\n", la1.gamma, la1.n_r,
-              la1.alpha);
+              p1.printed.gamma, p1.printed.n_r, p1.printed.alpha);
+  std::printf("launch-corrected gamma = %.6g s, n_r = %.6g, alpha = %.6g s\n", p1.launch.gamma,
+              p1.launch.n_r, p1.launch.alpha);
   std::printf("%6s %16s %16s %16s\n", "N", "tau_r [s]", "printed [s]", "launch [s]");
-  for (int n : parse_n_list(n_list)) {
+  for (int n : q.n) {
+    const auto p = theory::rest_time_predictions(n, eps, q.tap, thr, q.launch_velocity);
+    std::printf("%6d %16.6g %16.6g %16.6g\n", n, p.self_consistent.tau_r, p.printed.tau_r,
+                p.launch.tau_r);
+  }
+  return kExitOk;
+}
+
+// Eq. 5 fitted to the sets of a CSV table (theory::fit_rest_time_table), "-" for stdin.
+int cmd_fit(const std::string& table, bool absolute_sigma) {
+  std::ifstream file;
+  if (table != "-") {
+    file.open(table);
+    if (!file) throw InputError({table + ": cannot be read"});
+  }
+  try {
     std::printf(
-        "%6d %16.6g %16.6g %16.6g\n", n, theory::rest_time_1d(n, eps, tap, thr).tau_r,
-        theory::rest_time_1d(n, eps, tap, thr, theory::Variant::printed).tau_r,
-        theory::rest_time_1d(n, eps, tap, thr, theory::Variant::self_consistent, v_launch).tau_r);
+        "%s", theory::fit_rest_time_table(table == "-" ? std::cin : file, absolute_sigma).c_str());
+  } catch (const std::invalid_argument& e) {
+    throw InputError({table + ": " + e.what()});
   }
   return kExitOk;
 }
@@ -217,7 +259,13 @@ int main(int argc, char** argv) {
   sweep->add_flag("--force", force, "Rerun points already done");
   sweep->add_flag("-q,--quiet", quiet, "No line per finished run");
 
-  auto* th = app.add_subcommand("theory", "Print the paper's predictions (Eq. 5-15) for a case");
+  double packing_fraction = 0.0;
+  bool theory_json = false, theory_eval = false, absolute_sigma = false;
+  std::string fit_table;
+  auto* th = app.add_subcommand(
+      "theory",
+      "Print the paper's predictions (Eq. 5-15) for a case, v_peak from its tap.waveform; --json "
+      "adds Eq. 22, 26 and f(mu) (docs/model.md)");
   th->add_option("case", file, "Case file (TOML); defaults if absent")->check(CLI::ExistingFile);
   th->add_option("--set", sets, "Override a case key: key=value (repeatable)");
   th->add_option("--n", n_list, "Particle numbers: a list 1,2,5 or a range 1:20");
@@ -225,6 +273,21 @@ int main(int argc, char** argv) {
         "--launch", launch_factor,
         "Launch speed in units of v_peak for the launch-corrected column (default 1 + eps)")
       ->check(CLI::PositiveNumber);
+  th->add_flag("--json", theory_json,
+               "As one JSON object: v_peak, gamma, n_r, alpha (self-consistent, printed, launch), "
+               "tau_r per N, f(mu), Eq. 26/22 (docs/model.md)");
+  th->add_option("--packing-fraction", packing_fraction,
+                 "<eta> of Eq. 26 for the --json walls entry (default: left out)")
+      ->check(CLI::PositiveNumber);
+  th->add_flag("--eval", theory_eval,
+               "Evaluate formulas line by line from stdin: NAME ARG... -> one number a line "
+               "(for postprocess/; names in src/theory/commands.hpp)");
+  auto* fit = app.add_subcommand(
+      "fit", "Fit Eq. 5, tau = alpha/N^beta + gamma, to the sets of a CSV table; prints JSON");
+  fit->add_option("table", fit_table, "CSV with columns n, tau[, sigma][, set]; - for stdin")
+      ->required();
+  fit->add_flag("--absolute-sigma", absolute_sigma,
+                "sigma are absolute errors (default: relative weights, errors scaled by chi2/dof)");
 
   auto* check = app.add_subcommand("check", "Validate a case and print it fully resolved");
   check->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
@@ -266,7 +329,10 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(file, sets, quiet);
     if (*sweep) return cmd_sweep(file, sets, jobs, force, quiet);
-    if (*th) return cmd_theory(file, sets, n_list, launch_factor);
+    if (*th)
+      return cmd_theory(file, sets, n_list, launch_factor, packing_fraction, theory_json,
+                        theory_eval);
+    if (*fit) return cmd_fit(fit_table, absolute_sigma);
     if (*check) {
       const auto c = load(file, sets);
       for (const auto& w : tapdecay::app::validate_case(c.without_sweep()))

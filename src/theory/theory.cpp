@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "tapdecay/core/tap.hpp"
+
 namespace tapdecay::theory {
 
 namespace {
@@ -28,8 +30,7 @@ void require_unit_interval(std::string_view name, double value) {
 }
 
 void check_tap(const Tap& tap) {
-  require_positive("tap.frequency", tap.frequency);
-  require_positive("tap.amplitude", tap.amplitude);
+  require_positive("tap.peak_velocity", tap.peak_velocity);
   require_positive("tap.gravity", tap.gravity);
 }
 
@@ -59,13 +60,17 @@ std::string_view to_string(Variant variant) {
   throw std::invalid_argument("theory: invalid Variant value");
 }
 
-// v_peak = 2 pi f A (Sec. III, text above Eq. 7).
-double peak_velocity(const Tap& tap) {
-  check_tap(tap);
-  return 2.0 * std::numbers::pi * tap.frequency * tap.amplitude;
+Tap tap_of(const core::Waveform& waveform, double gravity) {
+  return {waveform.peak_velocity(), gravity};
 }
 
-// Eq. 7 (self-consistent, 4 pi f A / g) or the last term of Eq. 21 (printed, 2 pi f A / g).
+// v_peak (2 pi f A for the half-sine, Sec. III, text above Eq. 7).
+double peak_velocity(const Tap& tap) {
+  check_tap(tap);
+  return tap.peak_velocity;
+}
+
+// Eq. 7 (self-consistent, 2 v_peak / g) or the last term of Eq. 21 (printed, v_peak / g).
 double gamma(const Tap& tap, Variant variant) {
   const double v_peak = peak_velocity(tap);
   return variant == Variant::printed ? v_peak / tap.gravity : gamma_launch(v_peak, tap.gravity);
@@ -129,6 +134,20 @@ Prediction rest_time_1d(int n_particles, double eps, const Tap& tap, double thre
   }
   p.alpha = alpha(eps, v0, tap.gravity, p.n_r);                                    // Eq. 15
   p.tau_r = p.alpha / std::pow(static_cast<double>(n_particles), beta) + p.gamma;  // Eq. 5
+  return p;
+}
+
+// Eq. 5 with Eq. 7, 11/12 and 15, three ways.
+RestTimePredictions rest_time_predictions(int n_particles, double eps, const Tap& tap,
+                                          double threshold, double launch_velocity) {
+  constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  RestTimePredictions p{};
+  p.self_consistent = rest_time_1d(n_particles, eps, tap, threshold);
+  p.printed = rest_time_1d(n_particles, eps, tap, threshold, Variant::printed);
+  p.launch = std::isfinite(launch_velocity) && launch_velocity > 0.0
+                 ? rest_time_1d(n_particles, eps, tap, threshold, Variant::self_consistent,
+                                launch_velocity)
+                 : Prediction{nan, nan, nan, nan, nan, nan};
   return p;
 }
 

@@ -4,6 +4,7 @@
 // to each number.
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -18,8 +19,9 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The paper's standard tap: f = 30 Hz, A = 0.01 m (A/d = 2 for d = 5 mm), g = 9.81 m/s^2.
-const th::Tap kTap{30.0, 0.01, 9.81};
+// The paper's standard half-sine tap: f = 30 Hz, A = 0.01 m (A/d = 2 for d = 5 mm), so v_peak =
+// 2 pi f A; g = 9.81 m/s^2.
+const th::Tap kTap{2.0 * std::numbers::pi * 30.0 * 0.01, 9.81};
 
 // Relative comparison.
 void expect_rel(double actual, double expected, double rel) {
@@ -277,9 +279,10 @@ TEST(Theory, DimensionalHandValues) {
                std::invalid_argument);
   EXPECT_THROW(th::rest_time_dimensional(10, 0.05, 0.05, 0.0, 3, 0.98, kTap),
                std::invalid_argument);
-  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{0.0, 0.01}), std::invalid_argument);
-  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{30.0, -0.01}), std::invalid_argument);
-  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{30.0, 0.01, 0.0}), std::invalid_argument);
+  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{0.0, 9.81}), std::invalid_argument);
+  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{kNaN, 9.81}), std::invalid_argument);
+  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{1.0, -9.81}), std::invalid_argument);
+  EXPECT_THROW(th::rest_time_1d(10, 0.98, th::Tap{1.0, 0.0}), std::invalid_argument);
   EXPECT_THROW(th::rest_time_1d(10, 0.98, kTap, 2.0), std::invalid_argument);
   EXPECT_THROW(th::rest_time_1d(10, 0.98, kTap, 1e-5, th::Variant::printed, kNaN, kInf),
                std::invalid_argument);

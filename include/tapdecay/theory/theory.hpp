@@ -1,12 +1,17 @@
 // The rest-time theory of Windows-Yule, Blackmore and Rosato, PRE 96, 042902 (2017), Sec. III and
 // IV, with every formula named after the paper's equation.
 //
-// Two readings of the printed paper are offered (DESIGN.md section 3):
-//  - Variant::self_consistent (the default everywhere): gamma = 4 pi f A / g (Eq. 7) and
-//    n_r = ln(E_r/E0) / (2 ln eps), the count that follows from Eq. 11 (E_k = E0 eps^(2k)).
-//  - Variant::printed: the formulas exactly as printed, gamma = 2 pi f A / g (last term of Eq. 21)
-//    and n_r = (ln E_r - ln E0) / ln eps (Eq. 12, no factor 2).
-// Both variants use the prefactor 4 pi f A / g = 2 v_peak / g of alpha (Eq. 15 and 21 agree there).
+// The paper writes its formulas for a half-sine tap in (f, A), but they use the tap only through
+// the base's peak speed v_peak (= 2 pi f A for the half-sine): E0 = M v_peak^2 / 2, the launch
+// speed of the bed, gamma and the prefactor of alpha. The theory is therefore fed v_peak from the
+// waveform object (tap_of); how each waveform maps onto it is in docs/model.md.
+//
+// Two readings of the printed paper are offered (docs/model.md):
+//  - Variant::self_consistent (the default everywhere): gamma = 2 v_peak / g (Eq. 7, 4 pi f A / g)
+//    and n_r = ln(E_r/E0) / (2 ln eps), the count that follows from Eq. 11 (E_k = E0 eps^(2k)).
+//  - Variant::printed: the formulas exactly as printed, gamma = v_peak / g (last term of Eq. 21,
+//    2 pi f A / g) and n_r = (ln E_r - ln E0) / ln eps (Eq. 12, no factor 2).
+// Both variants use the prefactor 2 v_peak / g (4 pi f A / g) of alpha (Eq. 15 and 21 agree).
 //
 // Units are SI throughout: Hz, m, m/s, m/s^2, s. Invalid arguments throw std::invalid_argument
 // naming the argument and its allowed range.
@@ -14,6 +19,10 @@
 
 #include <limits>
 #include <string_view>
+
+namespace tapdecay::core {
+class Waveform;
+}
 
 namespace tapdecay::theory {
 
@@ -24,18 +33,22 @@ enum class Variant { self_consistent, printed };
 Variant parse_variant(std::string_view name);
 std::string_view to_string(Variant variant);
 
-// A single half-sine tap of the base (Sec. II B): frequency f, peak amplitude A, gravity g.
+// What the theory needs of a tap (Sec. III): the peak speed of the base and gravity.
 struct Tap {
-  double frequency;       // f [Hz]
-  double amplitude;       // A [m]
+  double peak_velocity;   // v_peak [m/s] (2 pi f A for the paper's half-sine tap)
   double gravity = 9.81;  // g [m/s^2]
 };
 
-// Peak velocity of the base, v_peak = 2 pi f A (Sec. III, below Eq. 6).
+// The theory's tap for a waveform: v_peak = waveform.peak_velocity(), the speed that defines E0 in
+// both engines. The one place that maps a waveform onto the theory (docs/model.md).
+Tap tap_of(const core::Waveform& waveform, double gravity);
+
+// Peak velocity of the base, v_peak (2 pi f A for the half-sine, Sec. III, below Eq. 6), checked
+// to be finite and > 0 (and gravity too).
 double peak_velocity(const Tap& tap);
 
-// Free-flight time of the bed launched at v_peak: self-consistent Eq. 7, 4 pi f A / g = 2 v_peak/g;
-// printed: the last term of Eq. 21, 2 pi f A / g.
+// Free-flight time of the bed launched at v_peak: self-consistent Eq. 7, 2 v_peak / g (4 pi f A /
+// g); printed: the last term of Eq. 21, v_peak / g (2 pi f A / g).
 double gamma(const Tap& tap, Variant variant = Variant::self_consistent);
 
 // Free-flight time of a body launched upwards at launch_velocity v0: 2 v0 / g (Delta t_0, Eq. 9).
@@ -81,6 +94,16 @@ Prediction rest_time_1d(int n_particles, double eps, const Tap& tap, double thre
                         Variant variant = Variant::self_consistent,
                         double launch_velocity = std::numeric_limits<double>::quiet_NaN(),
                         double beta = 1.0);
+
+// The rest time of a column three ways (Eq. 5 with beta = 1): as the paper means it (v0 = v_peak,
+// self-consistent), as printed, and with a measured launch speed v0 (self-consistent); launch is
+// all NaN when launch_velocity is not finite and > 0.
+struct RestTimePredictions {
+  Prediction self_consistent, printed, launch;
+};
+RestTimePredictions rest_time_predictions(
+    int n_particles, double eps, const Tap& tap, double threshold,
+    double launch_velocity = std::numeric_limits<double>::quiet_NaN());
 
 // Height of the notional columns, N_L = N d^2 / (L1 L2) (Eq. 18 and Fig. 6).
 double column_height(int n_particles, double L1, double L2, double d);
