@@ -31,16 +31,14 @@ import argparse
 import csv
 import math
 import os
-import shutil
 import subprocess
 import sys
 
 import numpy as np
 
 import tdio
+import tdtheory
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-DEFAULT_TAPDECAY = os.path.join(HERE, "..", "build", "src", "cli", "tapdecay")
 N_GRID = 4000
 
 
@@ -209,7 +207,8 @@ def plot_runs(runs, labels, png, rate_window=None):
 
 
 def eq5(n, alpha, beta, gamma):
-    return alpha / np.power(n, beta) + gamma
+    """Eq. 5, from tapdecay's theory."""
+    return tdtheory.rest_time_model(n, alpha, beta, gamma)
 
 
 def plot_sweeps(results, labels, png):
@@ -388,11 +387,7 @@ def cmd_runs(dem_path, bsr_path, out, rate_window=None, stem="compare"):
     return rows
 
 
-def find_tapdecay(explicit=None):
-    for cand in (explicit, os.environ.get("TAPDECAY"), DEFAULT_TAPDECAY, shutil.which("tapdecay")):
-        if cand and os.path.isfile(cand) and os.access(cand, os.X_OK):
-            return os.path.abspath(cand)
-    raise tdio.TdioError("no tapdecay binary: build it (scripts/build.sh) or pass --tapdecay")
+find_tapdecay = tdtheory.find_tapdecay
 
 
 def run_case(tapdecay, case, directory, name, sets):

@@ -30,13 +30,15 @@ sys.path.insert(0, HERE)
 import report  # noqa: E402
 import tdio  # noqa: E402
 import tdplot  # noqa: E402
+import tdtheory  # noqa: E402
 
 
-def fit_free_gamma(eps, v_peak, threshold, n_l, tau, sigma):
+def fit_free_gamma(eps, v_peak, gravity, threshold, n_l, tau, sigma):
     from scipy.optimize import least_squares
 
     def resid(p):
-        return (tau - (report.theory_alpha(eps ** p[0], v_peak, threshold) / n_l + p[1])) / sigma
+        alpha = tdtheory.alpha_self_consistent(eps ** p[0], v_peak, gravity, threshold)
+        return (tau - (alpha / n_l + p[1])) / sigma
 
     r = least_squares(resid, [2.0, float(tau.min()) * 0.5], bounds=([0.05, 0.0], [20.0, 100.0]))
     dof = max(tau.size - 2, 1)
@@ -59,7 +61,7 @@ def main(argv=None):
     rows, fits = [], []
     for k, p in enumerate(a.results):
         res = tdio.read_results(p, points=("n_particles", "tau_r_mean", "restitution", "v_peak",
-                                           "threshold"))
+                                           "threshold", "gravity"))
         case = tomllib.loads(tdio.to_str(res["attrs"].get("case", "")))
         kind = case["scene"]["type"]
         nc, why = report.lateral_columns(tdio.to_str(res["attrs"]["case"]), res["points"], kind)
@@ -69,10 +71,11 @@ def main(argv=None):
         sem = np.asarray(pts.get("tau_r_sem", np.zeros_like(tau)), dtype=float)
         sig = np.hypot(np.nan_to_num(sem), 1e-3 * tau)
         v0 = np.asarray(pts["v_peak"], dtype=float)
+        g = np.asarray(pts["gravity"], dtype=float)
         thr = float(np.asarray(pts["threshold"], dtype=float)[0])
         n_l = np.asarray(pts["n_particles"], dtype=float) / nc
-        f1 = report.fit_dimension(eps, v0, thr, n_l, tau, sig)
-        f2 = fit_free_gamma(eps, v0, thr, n_l, tau, sig)
+        f1 = report.fit_dimension(eps, v0, g, thr, n_l, tau, sig)
+        f2 = fit_free_gamma(eps, v0, g, thr, n_l, tau, sig)
         print(f"{kind} {p}: N_L = {n_l[0]:g}; gamma = 2 v_peak/g: D = {f1['D']:.3f} +- "
               f"{f1['D_err']:.3f} (reduced chi2 {f1['reduced_chi2']:.3g}); gamma free: D = "
               f"{f2['D']:.3f} +- {f2['D_err']:.3f}, gamma = {f2['gamma']:.3f} +- "
@@ -81,9 +84,12 @@ def main(argv=None):
         ax.errorbar(eps, tau, yerr=sig, fmt="o", color=c, capsize=2, mfc="none",
                     label=f"{kind}, N_L = {n_l[0]:g} (DEM)")
         x = np.linspace(eps.min() - 0.02, min(eps.max() + 0.02, 0.99), 100)
-        ax.plot(x, report.theory_alpha(x ** f1["D"], v0[0], thr) / n_l[0] + 2 * v0[0] / report.G,
+        def alpha_d(D):
+            return tdtheory.alpha_self_consistent(x ** D, v0[0], g[0], thr)
+
+        ax.plot(x, alpha_d(f1["D"]) / n_l[0] + tdtheory.gamma_launch(v0[0], g[0]),
                 "--", color=c, lw=0.9, label=f"D = {f1['D']:.2f} (gamma = 2 v_peak/g)")
-        ax.plot(x, report.theory_alpha(x ** f2["D"], v0[0], thr) / n_l[0] + f2["gamma"], ":",
+        ax.plot(x, alpha_d(f2["D"]) / n_l[0] + f2["gamma"], ":",
                 color=c, lw=1.2, label=f"D = {f2['D']:.2f} (gamma = {f2['gamma']:.2f} s free)")
         for e, t, s in zip(eps, tau, sig):
             rows.append([kind, n_l[0], e, f"{t:.6g}", f"{s:.4g}", p])

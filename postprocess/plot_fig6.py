@@ -39,24 +39,23 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import tdio  # noqa: E402
 import tdplot  # noqa: E402
+import tdtheory  # noqa: E402
 
 
 def eq5(n_l, alpha, beta, gamma):
-    return alpha / np.power(n_l, beta) + gamma
+    """Eq. 5 in N_L, from tapdecay's theory."""
+    return tdtheory.rest_time_model(n_l, alpha, beta, gamma)
 
 
 def fit_eq5(n_l, tau, sigma):
-    """Weighted least squares of Eq. 5 in N_L; returns (alpha, beta, gamma), their errors (from the
-    covariance scaled by the reduced chi^2 where dof > 0, else nan) and the reduced chi^2."""
-    from scipy.optimize import curve_fit
-    n_l, tau, sigma = (np.asarray(a, dtype=float) for a in (n_l, tau, sigma))
-    p0 = (max(tau[0] - tau[-1], 1e-3) * n_l[0], 1.0, max(tau.min() * 0.9, 0.0))
-    p, cov = curve_fit(eq5, n_l, tau, p0=p0, sigma=sigma, absolute_sigma=True, maxfev=20000)
-    dof = tau.size - 3
-    chi2 = float(np.sum(((tau - eq5(n_l, *p)) / sigma) ** 2))
-    red = chi2 / dof if dof > 0 else float("nan")
-    err = np.sqrt(np.diag(cov) * max(red, 1.0)) if dof > 0 else np.full(3, np.nan)
-    return p, err, red
+    """Weighted least squares of Eq. 5 in N_L by tapdecay fit (at least 4 points); returns
+    (alpha, beta, gamma), their errors (from the covariance for absolute sigma, scaled by the
+    reduced chi^2 where it exceeds 1) and the reduced chi^2."""
+    f = tdtheory.fit_rest_time([(n_l, tau, sigma)], absolute_sigma=True)[0]
+    p = np.array([f["alpha"], f["beta"], f["gamma"]])
+    err = np.array([f["alpha_err"], f["beta_err"], f["gamma_err"]]) * math.sqrt(
+        max(f["reduced_chi2"], 1.0))
+    return p, err, f["reduced_chi2"]
 
 
 def collapse_residuals(n_l, tau, alpha, beta, gamma):
@@ -135,8 +134,8 @@ def main(argv=None):
     fits = {}
     for L in sizes:
         s = [q for q in pts if q["L"] == L]
-        if len(s) < 3:
-            print(f"L/d = {L:g}: {len(s)} points, fewer than 3: no Eq. 5 fit")
+        if len(s) < 4:
+            print(f"L/d = {L:g}: {len(s)} points, fewer than 4: no Eq. 5 fit")
             continue
         p, e, red = fit_eq5([q["N_L"] for q in s], [q["tau"] for q in s], [q["sigma"] for q in s])
         fits[L] = {"alpha": p[0], "beta": p[1], "gamma": p[2], "alpha_err": e[0], "beta_err": e[1],

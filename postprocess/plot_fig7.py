@@ -18,7 +18,8 @@ relative standard error times its tau_r (with two members a point's own standard
 uncertain by ~100 %, and weights from it are noisy).
 
 The model, for every point: tau_r = c alpha((eps f(mu))^D) / N_L + gamma, alpha of Eq. 15 with the
-self-consistent n_r (postprocess/report.py theory_alpha: launch at v_peak), N_L = N d^2/(L1 L2).
+self-consistent n_r (launch at v_peak), N_L = N d^2/(L1 L2); f(mu), alpha and gamma = 2 v_peak/g
+come from tapdecay's theory (postprocess/tdtheory.py).
 Four weighted nonlinear least-squares fits over all (mu, N_L) points (scipy least_squares, a few
 starts; errors from the Jacobian's covariance scaled by max(1, reduced chi^2)):
   "k1, k2"                 c = 1, gamma = 2 v_peak/g: the paper's model as stated;
@@ -61,7 +62,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import tdio  # noqa: E402
 import tdplot  # noqa: E402
-from report import theory_alpha, G  # noqa: E402
+import tdtheory  # noqa: E402
 
 PAPER_K1, PAPER_K2 = 1.0 / 3.0, 1.0 / 20.0
 FITS = ("k1, k2", "k1, k2, gamma free", "k1, k2, gamma, c free", "k1, k2, c, gamma per mu")
@@ -72,24 +73,29 @@ HI = {"k1": 5.0, "k2": 0.999, "gamma": 100.0, "c": 100.0}
 
 def friction_factor(mu, k1, k2):
     """f(mu) = (1 - k2 mu^k1)/(1 + k2 mu^k1) (Sec. IV C 1), f(0) = 1."""
-    x = k2 * np.power(np.asarray(mu, dtype=float), k1)
-    return (1.0 - x) / (1.0 + x)
+    return tdtheory.friction_factor(mu, k1, k2)
 
 
-def model(mu, n_l, eps, v_peak, threshold, k1, k2, gamma, c=1.0, D=3.0):
+def theory_alpha(eps, v_peak, gravity, threshold):
+    """alpha of Eq. 15 with the self-consistent n_r (launch at v_peak)."""
+    return tdtheory.alpha_self_consistent(eps, v_peak, gravity, threshold)
+
+
+def model(mu, n_l, eps, v_peak, gravity, threshold, k1, k2, gamma, c=1.0, D=3.0):
     """tau_r = c alpha((eps f(mu))^D)/N_L + gamma (Eq. 21 with eps~ = eps f(mu))."""
     e = np.asarray(eps, dtype=float) * friction_factor(mu, k1, k2)
-    return c * theory_alpha(e ** D, v_peak, threshold) / np.asarray(n_l, dtype=float) + gamma
+    return c * theory_alpha(e ** D, v_peak, gravity, threshold) / np.asarray(n_l, dtype=float) \
+        + gamma
 
 
 def fit_friction(pts, kind, D=3.0):
     """Weighted least squares of the model over all points (dicts with mu, N_L, eps, v_peak,
-    threshold, tau, sigma). kind is one of FITS. Returns a dict of the parameters, their errors,
+    gravity, threshold, tau, sigma). kind is one of FITS. Returns a dict of the parameters, their errors,
     the reduced chi^2, whether a parameter ended at a bound of the search, and the model's values
     at the points."""
     from scipy.optimize import least_squares
     col = {k: np.array([q[k] for q in pts], dtype=float)
-           for k in ("mu", "N_L", "eps", "v_peak", "threshold", "tau", "sigma")}
+           for k in ("mu", "N_L", "eps", "v_peak", "gravity", "threshold", "tau", "sigma")}
     mus = sorted(set(col["mu"].tolist()))
     imu = np.array([mus.index(m) for m in col["mu"]])
     if kind == FITS[3]:
@@ -97,7 +103,7 @@ def fit_friction(pts, kind, D=3.0):
     else:
         names = ["k1", "k2"] + (["gamma"] if kind != FITS[0] else []) + (["c"] if kind == FITS[2]
                                                                           else [])
-    gamma0 = 2.0 * col["v_peak"] / G
+    gamma0 = tdtheory.gamma_launch(col["v_peak"], col["gravity"])
 
     def unpack(p):
         v = dict(zip(names, p))
@@ -109,8 +115,8 @@ def fit_friction(pts, kind, D=3.0):
 
     def pred(p):
         k1, k2, gamma, c = unpack(p)
-        return model(col["mu"], col["N_L"], col["eps"], col["v_peak"], col["threshold"], k1, k2,
-                     gamma, c, D)
+        return model(col["mu"], col["N_L"], col["eps"], col["v_peak"], col["gravity"],
+                     col["threshold"], k1, k2, gamma, c, D)
 
     def resid(p):
         return (col["tau"] - pred(p)) / col["sigma"]
@@ -170,7 +176,8 @@ def rescaled(pts, fit, D=3.0, corrected=True):
     y, ye = [], []
     for q in pts:
         f = friction_factor(q["mu"], fit["k1"], fit["k2"]) if corrected else 1.0
-        a = fit["c"] * float(theory_alpha((q["eps"] * f) ** D, q["v_peak"], q["threshold"]))
+        a = fit["c"] * float(theory_alpha((q["eps"] * f) ** D, q["v_peak"], q["gravity"],
+                                          q["threshold"]))
         g = gamma_of(fit, q["mu"])
         y.append((q["tau"] - g) / a)
         ye.append(q["sigma"] / a)
@@ -215,7 +222,7 @@ def per_mu_factor(pts, fit, D=3.0):
 
         def h(f, target):
             return fit["c"] * float(theory_alpha((q0["eps"] * f) ** D, q0["v_peak"],
-                                                 q0["threshold"])) - target
+                                                 q0["gravity"], q0["threshold"])) - target
 
         def inv(target):
             lo, hi = 1e-3, 1.0
@@ -230,7 +237,8 @@ def per_mu_factor(pts, fit, D=3.0):
 
 def load(path):
     res = tdio.read_results(path, points=(), runs=("status", "tau_r", "n_particles", "frequency",
-                                                   "v_peak", "threshold", "restitution"))
+                                                   "v_peak", "gravity", "threshold",
+                                                   "restitution"))
     case, lx, ly = tdio.box3d_case(res, path)
     runs = res["runs"]
     nrun = runs["_n"]
@@ -257,6 +265,7 @@ def load(path):
             out.append({"L": lx, "Ly": ly, "mu": m, "N": int(nv), "N_L": nv / (lx * ly),
                         "eps": float(runs["restitution"][i0]),
                         "v_peak": float(runs["v_peak"][i0]),
+                        "gravity": float(runs["gravity"][i0]),
                         "threshold": float(runs["threshold"][i0]), "n": len(good),
                         "tau": float(t.mean()),
                         "sem": float(t.std(ddof=1) / math.sqrt(len(t))) if len(t) > 1
@@ -426,8 +435,8 @@ def main(argv=None):
         ax.errorbar([q["N_L"] for q in s], [q["tau"] for q in s], yerr=[q["sigma"] for q in s],
                     fmt=marks[k % len(marks)], color=c, mfc="none", capsize=2,
                     label=f"$\\mu$ = {mu:g}")
-        ax.plot(x, model(mu, x, q0["eps"], q0["v_peak"], q0["threshold"], P["k1"], P["k2"],
-                         gamma_of(P, mu), P["c"], D), "--", color=c, lw=0.9)
+        ax.plot(x, model(mu, x, q0["eps"], q0["v_peak"], q0["gravity"], q0["threshold"], P["k1"],
+                         P["k2"], gamma_of(P, mu), P["c"], D), "--", color=c, lw=0.9)
         for t in (t for t in tcc if t["mu"] == mu):
             ax.errorbar([t["N"] / (L * Ly)], [t["tau"]],
                         yerr=[t["sem"] if np.isfinite(t["sem"]) else 0.0],

@@ -34,23 +34,26 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import tdio  # noqa: E402
 import tdplot  # noqa: E402
-from report import theory_alpha, G  # noqa: E402
+import tdtheory  # noqa: E402
 
 
 def eps_effective(eps_pp, eps_w, L, eta):
-    """Eq. 22 with Eq. 26: eps~ = (eps_pp + q eps_w)/(1 + q), q = 1/(3 sqrt(2) L <eta>)."""
-    q = 1.0 / (3.0 * math.sqrt(2.0) * np.asarray(L, dtype=float) * eta)
-    return (eps_pp + q * np.asarray(eps_w, dtype=float)) / (1.0 + q)
+    """Eq. 22 with Eq. 26 (L in units of d): eps~ = (eps_pp + q eps_w)/(1 + q),
+    q = Z_pw/Z_pp = 1/(3 sqrt(2) L <eta>), from tapdecay's theory."""
+    return tdtheory.restitution_with_walls(eps_pp, eps_w, tdtheory.wall_collision_ratio(1.0, L, eta))
 
 
-def model(eps_pp, eps_w, L, n_l, eta, gamma, v_peak, threshold, D):
+def model(eps_pp, eps_w, L, n_l, eta, gamma, v_peak, gravity, threshold, D):
+    """Eq. 21 with eps~ of Eq. 22/26: alpha(eps~^D)/N_L + gamma (alpha of Eq. 15, self-consistent
+    n_r)."""
     e = eps_effective(eps_pp, eps_w, L, eta)
-    return theory_alpha(e ** D, v_peak, threshold) / n_l + gamma
+    return tdtheory.alpha_self_consistent(e ** D, v_peak, gravity, threshold) / n_l + gamma
 
 
 def load(path):
     res = tdio.read_results(path, points=(), runs=("status", "tau_r", "n_particles", "frequency",
-                                                   "v_peak", "threshold", "restitution"))
+                                                   "v_peak", "gravity", "threshold",
+                                                   "restitution"))
     case, lx, ly = tdio.box3d_case(res, path)
     runs = res["runs"]
     if "walls.restitution" in runs:
@@ -75,6 +78,7 @@ def load(path):
         out.append({"L": lx, "N": float(runs["n_particles"][i0]),
                     "N_L": float(runs["n_particles"][i0]) / (lx * ly), "eps_w": e,
                     "eps_pp": float(runs["restitution"][i0]), "v_peak": float(runs["v_peak"][i0]),
+                    "gravity": float(runs["gravity"][i0]),
                     "threshold": float(runs["threshold"][i0]), "n": len(good),
                     "tau": float(t.mean()),
                     "sem": float(t.std(ddof=1) / math.sqrt(len(t))) if len(t) > 1 else math.nan,
@@ -85,14 +89,15 @@ def load(path):
 def fit(pts, D, free_gamma):
     from scipy.optimize import least_squares
     c = {k: np.array([q[k] for q in pts]) for k in ("eps_pp", "eps_w", "L", "N_L", "v_peak",
-                                                     "tau", "sigma")}
+                                                     "gravity", "tau", "sigma")}
     thr = pts[0]["threshold"]
-    gamma0 = 2.0 * c["v_peak"] / G
+    gamma0 = tdtheory.gamma_launch(c["v_peak"], c["gravity"])
 
     def resid(p):
         eta = p[0]
         gamma = p[1] if free_gamma else gamma0
-        m = model(c["eps_pp"], c["eps_w"], c["L"], c["N_L"], eta, gamma, c["v_peak"], thr, D)
+        m = model(c["eps_pp"], c["eps_w"], c["L"], c["N_L"], eta, gamma, c["v_peak"],
+                  c["gravity"], thr, D)
         return (c["tau"] - m) / c["sigma"]
 
     p0 = [0.3, float(np.min(c["tau"]))] if free_gamma else [0.3]

@@ -31,6 +31,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 import tdio
 import tdplot
+import tdtheory
 from tdplot import plt
 
 FIGURES = ("fig2", "fig3", "fig4")
@@ -178,10 +179,10 @@ def theory_curve(ds):
         return None
     if not (np.allclose(a, a[0], rtol=1e-9) and np.allclose(g, g[0], rtol=1e-9)):
         return None
-    if not np.allclose(a[0] / n + g[0], t, rtol=1e-6):
+    if not np.allclose(tdtheory.rest_time_model(n, a[0], 1.0, g[0]), t, rtol=1e-6):
         return None
     nn = np.geomspace(n.min(), n.max(), 200)
-    return nn, a[0] / nn + g[0]
+    return nn, tdtheory.rest_time_model(nn, a[0], 1.0, g[0])
 
 
 def without_fixed(label, fixed):

@@ -35,10 +35,10 @@ import beta_table
 import calibrate
 import compare
 import tdio
+import tdtheory
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-G = 9.81
 PAPER_BETA, PAPER_BETA_ERR = 0.84, 0.01
 # The verdict rules (docs/bridge.md, "Reading the report").
 Z_HOLDS = 2.0      # |value - claim| <= 2 combined sigma: holds
@@ -65,19 +65,6 @@ def verdict(value, err, claim, claim_err=0.0, rel_approx=REL_APPROX, z_holds=Z_H
 
 # --------------------------------------------------------------------------- fits
 
-def eq5(n, alpha, beta, gamma):
-    return alpha / np.power(n, beta) + gamma
-
-
-def fit_eq5(n, tau, sigma, p0):
-    from scipy.optimize import curve_fit
-    try:
-        p, _ = curve_fit(eq5, n, tau, p0=p0, sigma=sigma, maxfev=4000)
-        return p
-    except (RuntimeError, ValueError):
-        return np.array([np.nan] * 3)
-
-
 def set_members(res):
     """{set: [(N, array of member tau_r at rest), ...]} from /runs and /points."""
     pts, runs = res["points"], res["runs"]
@@ -97,15 +84,15 @@ def set_members(res):
 
 def bootstrap_betas(res, n_boot=200, seed=1):
     """Per set: the std of beta over bootstrap resamples of the ensemble members of every point
-    (mean tau_r and its sem recomputed, Eq. 5 refitted with the sweep's weights
-    sqrt(sem^2 + (1e-3 tau)^2)). Returns ({set: std}, [per-replicate arrays of betas by set])."""
+    (mean tau_r and its sem recomputed, Eq. 5 refitted by tapdecay fit with the sweep's weights
+    sqrt(sem^2 + (1e-3 tau)^2); nan where a fit does not converge). Returns ({set: std}, sets,
+    [per-replicate arrays of betas by set])."""
     rng = np.random.default_rng(seed)
     members = set_members(res)
     fits = {int(r["set"]): r for r in tdio.fit_rows(res)}
     sets = sorted(s for s in members if s in fits and tdio.usable_beta(fits[s]))
-    reps = np.full((n_boot, len(sets)), np.nan)
+    samples = []  # (b, j, (n, tau, sigma)), drawn in the order the seed fixes
     for j, s in enumerate(sets):
-        p0 = [float(fits[s]["alpha"]), float(fits[s]["beta"]), float(fits[s]["gamma"])]
         n = np.array([m[0] for m in members[s]])
         for b in range(n_boot):
             tau, sig = [], []
@@ -114,7 +101,12 @@ def bootstrap_betas(res, n_boot=200, seed=1):
                 tau.append(x.mean())
                 sem = x.std(ddof=1) / math.sqrt(x.size) if x.size > 1 else 0.0
                 sig.append(math.hypot(sem, 1e-3 * x.mean()))
-            reps[b, j] = fit_eq5(n, np.array(tau), np.array(sig), p0)[1]
+            samples.append((b, j, (n, np.array(tau), np.array(sig))))
+    reps = np.full((n_boot, len(sets)), np.nan)
+    fitted = tdtheory.fit_rest_time([x[2] for x in samples]) if samples else []
+    for (b, j, _), f in zip(samples, fitted):
+        if f["converged"]:
+            reps[b, j] = f["beta"]
     std = {s: float(np.nanstd(reps[:, j], ddof=1)) for j, s in enumerate(sets)}
     return std, sets, reps
 
@@ -214,23 +206,20 @@ def lateral_columns(case_text, points, kind="box3d"):
     return nc, ", ".join(found)
 
 
-def theory_alpha(eps, v0, threshold):
-    """Eq. 15 with the self-consistent n_r = ln(threshold)/(2 ln eps)."""
-    eps = np.asarray(eps, dtype=float)
-    n_r = np.log(threshold) / (2.0 * np.log(eps))
-    return (2.0 * v0 / G) * eps * (-np.expm1(n_r * np.log(eps))) / (1.0 - eps)
-
-
-def fit_dimension(eps, v_peak, threshold, n_l, tau, sigma):
-    """D of Eq. 21: tau = alpha(eps^D)/N_L + gamma (gamma = 2 v_peak/g), by weighted least
-    squares in D on [0.3, 6]; its error from the curvature of chi^2, scaled by the reduced chi^2;
-    and the collapse spread: the std of ln((tau - gamma) N_L / alpha(eps^D)) (0 for a perfect
-    collapse on the master curve 1/N_L)."""
+def fit_dimension(eps, v_peak, gravity, threshold, n_l, tau, sigma):
+    """D of Eq. 21: tau = alpha(eps^D)/N_L + gamma (gamma = 2 v_peak/g, alpha of Eq. 15 with the
+    self-consistent n_r, both from tapdecay's theory), by weighted least squares in D on [0.3, 6];
+    its error from the curvature of chi^2, scaled by the reduced chi^2; and the collapse spread:
+    the std of ln((tau - gamma) N_L / alpha(eps^D)) (0 for a perfect collapse on the master curve
+    1/N_L)."""
     from scipy.optimize import minimize_scalar
-    gamma = 2.0 * v_peak / G
+    gamma = tdtheory.gamma_launch(v_peak, gravity)
+
+    def alpha_d(D):
+        return tdtheory.alpha_self_consistent(eps ** D, v_peak, gravity, threshold)
 
     def chi2(D):
-        model = theory_alpha(eps ** D, v_peak, threshold) / n_l + gamma
+        model = alpha_d(D) / n_l + gamma
         return float(np.sum(((tau - model) / sigma) ** 2))
 
     res = minimize_scalar(chi2, bounds=(0.3, 6.0), method="bounded", options={"xatol": 1e-6})
@@ -240,7 +229,7 @@ def fit_dimension(eps, v_peak, threshold, n_l, tau, sigma):
     dof = max(tau.size - 1, 1)
     red = chi2(D) / dof
     err = math.sqrt(2.0 / curv * max(red, 1.0)) if curv > 0 else float("nan")
-    y = (tau - gamma) * n_l / theory_alpha(eps ** D, v_peak, threshold)
+    y = (tau - gamma) * n_l / alpha_d(D)
     ok = y > 0
     spread = float(np.std(np.log(y[ok]), ddof=1)) if ok.sum() > 1 else float("nan")
     return {"D": D, "D_err": err, "reduced_chi2": red, "spread": spread, "n": int(tau.size)}
@@ -253,7 +242,7 @@ def eps_d_section(paths):
     found = {}
     for p in paths:
         try:
-            res = tdio.read_results(p, points=("n_particles", "tau_r_mean"))
+            res = tdio.read_results(p, points=("n_particles", "tau_r_mean", "gravity"))
         except tdio.TdioError:
             continue
         case = tdio.to_str(res["attrs"].get("case", ""))
@@ -292,8 +281,9 @@ def eps_d_section(paths):
                 verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", "not available",
                                  f"{why}, `{p}`"))
                 continue
+            g = np.asarray(pts["gravity"], dtype=float)[ok]
             fit = fit_dimension(np.asarray(pts["restitution"], dtype=float)[ok],
-                                np.asarray(pts["v_peak"], dtype=float)[ok],
+                                np.asarray(pts["v_peak"], dtype=float)[ok], g,
                                 float(np.asarray(pts["threshold"], dtype=float)[0]),
                                 np.asarray(pts["n_particles"], dtype=float)[ok] / nc[ok], tau[ok],
                                 np.hypot(np.nan_to_num(sem[ok]), 1e-3 * tau[ok]))
@@ -311,7 +301,7 @@ def eps_d_section(paths):
             v0 = np.asarray(pts.get("launch_velocity_mean", np.full_like(tau, np.nan)),
                             dtype=float)[ok]
             if np.all(np.isfinite(v0) & (v0 > 0)):
-                fl = fit_dimension(np.asarray(pts["restitution"], dtype=float)[ok], v0,
+                fl = fit_dimension(np.asarray(pts["restitution"], dtype=float)[ok], v0, g,
                                    float(np.asarray(pts["threshold"], dtype=float)[0]),
                                    np.asarray(pts["n_particles"], dtype=float)[ok] / nc[ok],
                                    tau[ok], np.hypot(np.nan_to_num(sem[ok]), 1e-3 * tau[ok]))

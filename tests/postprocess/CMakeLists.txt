@@ -4,7 +4,9 @@ function(postprocess_test name module)
   add_test(NAME postprocess.${name}
     COMMAND /usr/bin/python3 -m unittest -v ${module}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(postprocess.${name} PROPERTIES LABELS unit ENVIRONMENT "MPLBACKEND=Agg")
+  # The scripts get their theory and fits from this build's binary (postprocess/tdtheory.py).
+  set_tests_properties(postprocess.${name} PROPERTIES LABELS unit
+    ENVIRONMENT "MPLBACKEND=Agg;TAPDECAY=${PROJECT_BINARY_DIR}/src/cli/tapdecay")
 endfunction()
 
 postprocess_test(unittest test_postprocess)
@@ -19,3 +21,5 @@ postprocess_test(fig6 test_fig6)
 # Figs. 7-8: f(mu), the fit of k1 and k2 recovered from synthetic data, the collapse metrics, and
 # the script on a synthetic friction sweep (issue #4 item 6).
 postprocess_test(fig7 test_fig7)
+# The bridge to the C++ theory and fit (postprocess/tdtheory.py).
+postprocess_test(tdtheory test_tdtheory)

@@ -23,7 +23,7 @@ sys.path.insert(0, POST)
 import plot_fig7  # noqa: E402
 
 K1, K2, GAMMA, C = 0.4, 0.08, 1.7, 1.3
-EPS, V_PEAK, THR = 0.99, 3.7699111843077517, 1e-5
+EPS, V_PEAK, GRAV, THR = 0.99, 3.7699111843077517, 9.81, 1e-5
 MUS = (0.0, 0.01, 0.03, 0.1, 0.3, 1.0)
 NLS = (1.0, 2.0, 4.0)
 
@@ -33,8 +33,9 @@ def synthetic_points(k1=K1, k2=K2, gamma=GAMMA, c=C, noise=0.0, seed=3):
     pts = []
     for mu in MUS:
         for nl in NLS:
-            tau = float(plot_fig7.model(mu, nl, EPS, V_PEAK, THR, k1, k2, gamma, c))
-            pts.append({"mu": mu, "N_L": nl, "eps": EPS, "v_peak": V_PEAK, "threshold": THR,
+            tau = float(plot_fig7.model(mu, nl, EPS, V_PEAK, GRAV, THR, k1, k2, gamma, c))
+            pts.append({"mu": mu, "N_L": nl, "eps": EPS, "v_peak": V_PEAK, "gravity": GRAV,
+                        "threshold": THR,
                         "tau": tau * (1.0 + noise * rng.standard_normal()),
                         "sigma": max(noise, 1e-3) * tau})
     return pts
@@ -63,7 +64,7 @@ class Fit(unittest.TestCase):
         gam = {mu: GAMMA + 0.5 * i for i, mu in enumerate(MUS)}
         pts = []
         for mu in MUS:
-            pts += [dict(q, tau=float(plot_fig7.model(mu, q["N_L"], EPS, V_PEAK, THR, K1, K2,
+            pts += [dict(q, tau=float(plot_fig7.model(mu, q["N_L"], EPS, V_PEAK, GRAV, THR, K1, K2,
                                                       gam[mu], C)))
                     for q in synthetic_points() if q["mu"] == mu]
         for q in pts:
@@ -77,7 +78,7 @@ class Fit(unittest.TestCase):
             self.assertAlmostEqual(plot_fig7.gamma_of(r, mu), gam[mu], delta=1e-3 * gam[mu])
 
     def test_recovers_the_papers_values_with_gamma_fixed(self):
-        gamma0 = 2.0 * V_PEAK / plot_fig7.G
+        gamma0 = 2.0 * V_PEAK / GRAV  # Eq. 7
         pts = synthetic_points(1 / 3, 1 / 20, gamma0, 1.0)
         r = plot_fig7.fit_friction(pts, plot_fig7.FITS[0])
         self.assertAlmostEqual(r["k1"], 1 / 3, delta=1e-3)
@@ -127,7 +128,7 @@ def write_sweep(path):
     for mu in MUS:
         for nl in NLS:
             for m in range(2):
-                t = float(plot_fig7.model(mu, nl, EPS, V_PEAK, THR, K1, K2, GAMMA, C))
+                t = float(plot_fig7.model(mu, nl, EPS, V_PEAK, GRAV, THR, K1, K2, GAMMA, C))
                 t *= 1.0 + (m - 0.5) * 4e-3
                 if mu == 0.1 and nl == 1.0 and m == 1:
                     t = 2e-6
@@ -146,6 +147,7 @@ def write_sweep(path):
         r.create_dataset("tau_r", data=np.array(cols["tau"]))
         r.create_dataset("frequency", data=np.full(n, 30.0))
         r.create_dataset("v_peak", data=np.full(n, V_PEAK))
+        r.create_dataset("gravity", data=np.full(n, GRAV))
         r.create_dataset("threshold", data=np.full(n, THR))
         r.create_dataset("restitution", data=np.full(n, EPS))
         r.create_dataset("wall_time_s", data=np.full(n, 1.0))
@@ -172,7 +174,7 @@ class Script(unittest.TestCase):
         with tempfile.TemporaryDirectory() as d:
             h5 = os.path.join(d, "results.h5")
             write_sweep(h5)
-            ref = float(plot_fig7.model(0.1, 2.0, EPS, V_PEAK, THR, K1, K2, GAMMA, C))
+            ref = float(plot_fig7.model(0.1, 2.0, EPS, V_PEAK, GRAV, THR, K1, K2, GAMMA, C))
             runs = []
             for k, (tau, st) in enumerate(((1.1 * ref, "at_rest"), (1.3 * ref, "at_rest"),
                                            (ref, "not_at_rest"))):

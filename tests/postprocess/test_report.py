@@ -47,12 +47,16 @@ class Dimension(unittest.TestCase):
         eps = np.repeat([0.9, 0.95, 0.98], 6)
         v = np.full(eps.size, 0.3)
         n_l = np.tile([1, 2, 4, 8, 16, 32], 3).astype(float)
-        tau = report.theory_alpha(eps ** 2.7, 0.3, 1e-5) / n_l + 2 * 0.3 / report.G
-        fit = report.fit_dimension(eps, v, 1e-5, n_l, tau, 1e-3 * tau)
+        # Eq. 21 written out here (independent of tapdecay): alpha of Eq. 15 with eps -> eps^D and
+        # the self-consistent n_r = ln(threshold) / (2 ln eps^D), gamma = 2 v / g.
+        g, e = 9.81, eps ** 2.7
+        n_r = np.log(1e-5) / (2 * np.log(e))
+        tau = (2 * 0.3 / g) * e * (1 - e ** n_r) / (1 - e) / n_l + 2 * 0.3 / g
+        fit = report.fit_dimension(eps, v, g, 1e-5, n_l, tau, 1e-3 * tau)
         self.assertAlmostEqual(fit["D"], 2.7, places=4)
         self.assertLess(fit["spread"], 1e-6)
         noisy = tau * (1 + 0.02 * rng.standard_normal(tau.size))
-        fit = report.fit_dimension(eps, v, 1e-5, n_l, noisy, 0.02 * noisy)
+        fit = report.fit_dimension(eps, v, g, 1e-5, n_l, noisy, 0.02 * noisy)
         self.assertLess(abs(fit["D"] - 2.7), 4 * fit["D_err"])
         self.assertGreater(fit["spread"], 0.005)
 
