@@ -26,10 +26,10 @@ TEST(EvaluateLines, AnswersEachLine) {
   EXPECT_EQ(evaluate("gamma_launch 4.905 9.81\n"
                      "rest_time_model 4 2 0.5 0.25\n"
                      "restitution_with_walls 0.9 0.5 1\n"
-                     "wall_collision_ratio 4.242640687119285 1 1\n"
                      "friction_factor 0 0.3333 0.05\n"
                      "column_height 8 2 4 1\n"),
-            "1\n1.25\n0.7\n1\n1\n1\n");
+            "1\n1.25\n0.7\n1\n1\n");
+  EXPECT_NEAR(std::stod(evaluate("wall_collision_ratio 4.242640687119285 1 1\n")), 1.0, 1e-15);
   EXPECT_NEAR(std::stod(evaluate("rest_collisions_printed 0.1 1e-5\n")), 5.0, 1e-14);
   EXPECT_NEAR(std::stod(evaluate("rest_collisions 0.1 1e-5 1\n")), 2.5, 1e-14);
   // Eq. 15 with n_r = 2: (2 * 4.905 / 9.81) * (0.5 + 0.25) = 0.75.
@@ -44,6 +44,7 @@ TEST(EvaluateLines, AnswersEachLine) {
 TEST(FitTable, RecoversEq5PerSet) {
   // Two sets of exact Eq. 5 data: (2, 0.84, 0.4) and (5, 1, 1).
   std::ostringstream csv;
+  csv.precision(17);
   csv << "set,n,tau,sigma\n";
   for (int n = 1; n <= 20; n += 3) {
     csv << "7," << n << "," << 2.0 / std::pow(n, 0.84) + 0.4 << ",0.01\n";

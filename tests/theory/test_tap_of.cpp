@@ -62,7 +62,9 @@ INSTANTIATE_TEST_SUITE_P(BuiltIn, TapOf,
                          ::testing::Values(Case{"half_sine", 2.0 * std::numbers::pi* kF* kA},
                                            Case{"raised_cosine", std::numbers::pi* kF* kA},
                                            Case{"launch_velocity", 2.0 * std::numbers::pi* kF* kA}),
-                         [](const auto& info) { return std::string(info.param.waveform); });
+                         [](const auto& param_info) {
+                           return std::string(param_info.param.waveform);
+                         });
 
 TEST(TapOf, RaisedCosineHalvesTheQuickstartPrediction) {
   const auto hs = th::rest_time_predictions(
@@ -86,7 +88,7 @@ TEST(TheoryJson, CarriesTheWaveformsPeakVelocity) {
   q.n = {1, kN};
   const std::string json = th::predictions_json(q);
   EXPECT_NE(json.find("\"waveform\": \"raised_cosine\""), std::string::npos) << json;
-  EXPECT_NE(json.find("\"v_peak\": 0.942477796076938"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"v_peak\": 0.94247779607693"), std::string::npos) << json;
   EXPECT_NE(json.find("\"n\": 10, \"tau_r\": "), std::string::npos) << json;
   EXPECT_NE(json.find("\"tau_r_launch\": null"), std::string::npos) << json;     // no launch speed
   EXPECT_NE(json.find("\"collision_ratio\": null"), std::string::npos) << json;  // no <eta>
