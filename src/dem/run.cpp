@@ -6,6 +6,7 @@
 
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
+#include "tapdecay/dem/box3d_impl.hpp"  // the scenes of laws other than the default
 
 namespace tapdecay::dem {
 
@@ -26,11 +27,14 @@ DemParameters dem_parameters(const core::Case& c) {
   p.dt = c.real("integrator.dt_over_tc") * p.contact_time;
   p.allow_unstable = c.boolean("integrator.allow_unstable");
 
-  // Eq. 3, 4 per contact type, each from its own reduced mass.
-  p.law.pair =
-      NormalContact::from_restitution(reduced_mass(p.mass, p.mass), p.restitution, p.contact_time);
-  p.law.wall = NormalContact::from_restitution(wall_reduced_mass(p.mass), p.wall_restitution,
-                                               p.contact_time);
+  // The normal law's constants per contact type, each from its own reduced mass (Eq. 3, 4 for the
+  // linear spring-dashpot).
+  auto constants = [&](double m_ij, double eps) {
+    return with_contact_law(p.contact_law,
+                            [&]<class N>() { return N::constants(m_ij, eps, p.contact_time); });
+  };
+  p.law.pair = constants(reduced_mass(p.mass, p.mass), p.restitution);
+  p.law.wall = constants(wall_reduced_mass(p.mass), p.wall_restitution);
   p.law.clip_attractive = c.boolean("contact.clip_attractive");
 
   Protocol& pr = p.protocol;
@@ -54,8 +58,7 @@ DemParameters dem_parameters(const core::Case& c) {
     b.mass = p.mass;
     b.gravity = p.gravity;
     b.law = p.law;
-    b.side = NormalContact::from_restitution(wall_reduced_mass(p.mass), c.real("walls.restitution"),
-                                             p.contact_time);
+    b.side = constants(wall_reduced_mass(p.mass), c.real("walls.restitution"));
     b.width_x = c.real("scene.width_x_over_d") * p.diameter;
     b.width_y = p.scene_type == "slot2d" ? p.diameter : c.real("scene.width_y_over_d") * p.diameter;
     b.periodic = c.string("scene.lateral_boundary") == "periodic";
@@ -101,16 +104,20 @@ DemParameters dem_parameters(const core::Case& c) {
   return p;
 }
 
-Scene make_scene(const DemParameters& p) {
-  if (p.scene_type == "column1d")
-    return Column1D(p.n_particles, p.diameter, p.mass, p.gravity, p.law);
-  const BoxSpec& b = p.box;
-  if (b.friction > 0.0 || b.base_friction > 0.0 || b.side_friction > 0.0) return Box3D<true>(b);
-  return Box3D<false>(b);
+AnyScene make_scene(const DemParameters& p) {
+  return with_contact_law(p.contact_law, [&]<class N>() -> AnyScene {
+    if (p.scene_type == "column1d")
+      return ColumnScene<ContactLaw<N, NoFriction>>(p.n_particles, p.diameter, p.mass, p.gravity,
+                                                    p.law);
+    const BoxSpec& b = p.box;
+    if (b.friction > 0.0 || b.base_friction > 0.0 || b.side_friction > 0.0)
+      return BoxScene<ContactLaw<N, LinearHistoryCoulomb>>(b);
+    return BoxScene<ContactLaw<N, NoFriction>>(b);
+  });
 }
 
 TapResult run_dem(const DemParameters& p, Observer* observer) {
-  Scene scene = make_scene(p);
+  AnyScene scene = make_scene(p);
   const auto tap = make_waveform(p.waveform, p.frequency, p.amplitude);
   return std::visit([&](auto& s) { return run_tap(s, *tap, p.protocol, observer); }, scene);
 }

@@ -91,8 +91,9 @@ BoxSpec gas_spec(double eps, bool periodic) {
   return s;
 }
 
-template <bool F>
-void randomise(Box3D<F>& box, double speed) {
+template <class Law>
+void randomise(BoxScene<Law>& box, double speed) {
+  constexpr bool F = BoxScene<Law>::has_friction;
   auto st = box.state_by_id();
   std::uint64_t seed = 12345;
   auto u = [&] {

@@ -1,4 +1,4 @@
-// The multi-column scenes (issue #4): spheres in a box of L1 x L2 footprint with an open top and a
+// The multi-column scenes: spheres in a box of L1 x L2 footprint with an open top and a
 // tapped base; side walls or periodic lateral boundaries. slot2d is this box with L2 = d. It is a
 // scene policy of the one DEM loop (engine.hpp), like Column1D.
 //
@@ -10,10 +10,12 @@
 // particle adds the pairs it is second in, in list order; sums over particles are taken in fixed
 // chunks combined in chunk order.
 //
-// Friction = false compiles the engine without tangential history and rotation (mu = 0 costs
-// nothing). Friction = true adds Eq. 2: a tangential spring on the elastic tangential displacement
-// with k_t = 2/7 k_n and a dashpot zeta_t = zeta_n, the spring truncated at the Coulomb limit
-// mu |f_n|; torques and rotation with I = 2/5 m r^2.
+// The scene is instantiated per contact law (contact.hpp): with the tangential sub-model
+// NoFriction it compiles without tangential history and rotation (mu = 0 costs nothing);
+// LinearHistoryCoulomb adds Eq. 2, torques and rotation with I = 2/5 m r^2. Box3D<Friction> names
+// the two scenes of the default normal law. The member definitions live in box3d/ by concern:
+// state.hpp (state, integration, diagnostics), packing.hpp (the initial bed), broad_phase.hpp
+// (cells and the Verlet list), forces.hpp (the force loop) and walls.hpp (the wall contacts).
 #pragma once
 
 #include <array>
@@ -21,15 +23,20 @@
 #include <string>
 #include <vector>
 
+#include <type_traits>
+
 #include "tapdecay/core/physics.hpp"
-#include "tapdecay/dem/column1d.hpp"
+#include "tapdecay/dem/box3d/chunks.hpp"
+#include "tapdecay/dem/contact.hpp"
+#include "tapdecay/dem/linear_spring_dashpot.hpp"
+#include "tapdecay/dem/scene.hpp"
 
 namespace tapdecay::dem {
 
 struct BoxSpec {
   int n_particles = 1;
   double diameter = 0.0, mass = 0.0, gravity = 0.0;
-  LinearSpringDashpot law;              // pair and base normal contacts (Eq. 1, 3, 4)
+  NormalConstants law;                  // pair and base normal contacts (Eq. 1, 3, 4)
   NormalContact side;                   // side walls, from m_ij = m and the side walls' restitution
   double width_x = 0.0, width_y = 0.0;  // L1, L2, m
   bool periodic = false;                // lateral boundaries periodic instead of walls
@@ -50,15 +57,24 @@ inline bool single_column(const BoxSpec& s) {
   return !s.periodic && s.width_x < 2.0 * s.diameter && s.width_y < 2.0 * s.diameter;
 }
 
-template <bool Friction>
-class Box3D {
+namespace box3d_detail {
+// Periodic sides: the nearest image of a separation (|dx| <= L1/2, |dy| <= L2/2, h = L/2), for
+// boxes of at least three cells across (run.cpp checks the width).
+inline void nearest_image(double& dx, double& dy, double lx, double ly, double hx, double hy) {
+  dx -= dx > hx ? lx : (dx < -hx ? -lx : 0.0);
+  dy -= dy > hy ? ly : (dy < -hy ? -ly : 0.0);
+}
+}  // namespace box3d_detail
+
+template <class Law>
+class BoxScene {
  public:
   static constexpr bool supports_free_flight = false;
-  static constexpr bool has_friction = Friction;
+  static constexpr bool has_friction = Law::has_history;
   // Walls a particle can touch, each with its own history: base, x = 0, x = L1, y = 0, y = L2.
   static constexpr int kWalls = 5;
 
-  explicit Box3D(const BoxSpec& spec);
+  explicit BoxScene(const BoxSpec& spec);
 
   std::size_t size() const { return x_.size(); }
   double mass() const { return mass_; }
@@ -93,16 +109,16 @@ class Box3D {
   const std::vector<double>& z() const;
   const std::vector<double>& v() const;
   // x, y, v_x, v_y of every particle in the order of creation (the trajectories of the
-  // multi-column scenes, which their coarse-graining needs; issue #5).
+  // multi-column scenes, which their coarse-graining needs).
   struct Lateral {
     std::vector<double> x, y, vx, vy;
   };
   const Lateral& lateral() const;
 
   // Diagnostics of the time series. Granular temperature per axis, T_k = <(v_k - <v_k>)^2>
-  // (m^2/s^2, DESIGN.md section 2); packing fraction N V_p / (L1 L2 2 <z>) (a bed of uniform
-  // density from the base at z = 0 to twice its centre of mass); profile: the solid fraction in
-  // slabs of thickness d from z = 0 (exact sphere slices), profile_bins() slabs.
+  // (m^2/s^2); packing fraction N V_p / (L1 L2 2 <z>) (a bed of uniform density from the base at
+  // z = 0 to twice its centre of mass); profile: the solid fraction in slabs of thickness d from
+  // z = 0 (exact sphere slices), profile_bins() slabs.
   void temperatures(double& t_x, double& t_y, double& t_z) const;
   double packing_fraction() const;
   void packing_profile(std::vector<double>& phi) const;
@@ -123,10 +139,28 @@ class Box3D {
   int pairs_with_history() const;
 
  private:
+  using ChunkSweep = box3d_detail::ChunkSweep;
+  using Load = box3d_detail::Load;
+  struct Open;  // a contact open at the last list build (broad_phase.hpp)
+
+  // Broad phase (broad_phase.hpp).
   void build_list();
+  std::vector<Open> open_contacts() const;
+  void wrap_periodic();
+  void fill_cells(std::vector<std::int32_t>& cell);
+  void list_pairs(const std::vector<std::int32_t>& cell);
+  void restore_history(const std::vector<Open>& open);
+  void list_incoming();
   void sort_by_cell();
   void cell_grid();
   int cell_of(double x, double y, double z) const;
+  // Force loop (forces.hpp, walls.hpp).
+  ChunkSweep pair_forces(std::size_t begin, std::size_t end);
+  ChunkSweep particle_forces(std::size_t begin, std::size_t end, const BaseState& base);
+  void walls(std::size_t i, const BaseState& base, Load& load, ChunkSweep& acc);
+  void wall_contact(std::size_t i, int w, double delta, double nx, double ny, double nz, double vwz,
+                    const NormalContact& cn, const NormalContact& ct, double mu, Load& load,
+                    ChunkSweep& acc);
 
   BoxSpec spec_;
   double diameter_, radius_, mass_, g_, inertia_over_m_;
@@ -162,7 +196,13 @@ class Box3D {
   std::vector<double> partial_;  // per-chunk partial sums
 };
 
-extern template class Box3D<false>;
-extern template class Box3D<true>;
+// The two scenes of the default law: without and with friction (some mu > 0). Compiled once
+// (src/dem/box3d.cpp); other laws are instantiated where they are used, from box3d_impl.hpp.
+template <bool Friction>
+using Box3D = BoxScene<ContactLaw<LinearSpringDashpot,
+                                  std::conditional_t<Friction, LinearHistoryCoulomb, NoFriction>>>;
+extern template class BoxScene<ContactLaw<LinearSpringDashpot, NoFriction>>;
+extern template class BoxScene<ContactLaw<LinearSpringDashpot, LinearHistoryCoulomb>>;
+static_assert(Scene<Box3D<false>> && Scene<Box3D<true>>);
 
 }  // namespace tapdecay::dem

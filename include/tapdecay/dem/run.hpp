@@ -10,6 +10,7 @@
 #include "tapdecay/dem/box3d.hpp"
 #include "tapdecay/dem/column1d.hpp"
 #include "tapdecay/dem/engine.hpp"
+#include "tapdecay/dem/scenes.hpp"
 
 namespace tapdecay::dem {
 
@@ -22,6 +23,7 @@ struct DemParameters {
   double dt;
   Protocol protocol;
   LinearSpringDashpot law;
+  std::string contact_law{LinearSpringDashpot::name};  // a name of contact_law_names()
   std::string waveform;
   bool allow_unstable;
   std::vector<std::string> warnings;  // accepted but questionable settings, for the user
@@ -34,8 +36,8 @@ struct DemParameters {
 DemParameters dem_parameters(const core::Case& c);
 
 // Box3D<true>: with friction (some mu > 0); Box3D<false>: without history and rotation.
-using Scene = std::variant<Column1D, Box3D<false>, Box3D<true>>;
-Scene make_scene(const DemParameters& p);
+using AnyScene = SceneVariant;  // scenes.hpp
+AnyScene make_scene(const DemParameters& p);
 
 // Runs relaxation and tap of the case's scene.
 TapResult run_dem(const DemParameters& p, Observer* observer = nullptr);
