@@ -1,6 +1,7 @@
 // The registry of normal contact laws a case can name. Adding a law: its header (a NormalModel,
 // contact.hpp; linear_spring_dashpot.hpp is the model) and one line in ContactLaws below. Every
-// scene is then instantiated with it (run.hpp's Scene), composed with each tangential sub-model.
+// scene is then instantiated with it (scenes.hpp), composed with each tangential sub-model, and
+// a case selects it by name (DemParameters::contact_law, run.hpp).
 #pragma once
 
 #include <string>
