@@ -126,8 +126,4 @@ std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency,
   return factory(frequency, amplitude);
 }
 
-std::vector<std::string> waveform_names() {
-  return {"half_sine", "raised_cosine", "launch_velocity"};
-}
-
 }  // namespace tapdecay::core

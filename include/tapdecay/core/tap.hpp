@@ -90,7 +90,5 @@ std::string waveform_doc(std::string_view name);
 
 // The waveform registered as name; throws std::invalid_argument naming the registered choices.
 std::unique_ptr<Waveform> make_waveform(std::string_view name, double frequency, double amplitude);
-// The names make_waveform() accepts (the choices of the case key tap.waveform).
-std::vector<std::string> waveform_names();
 
 }  // namespace tapdecay::core
