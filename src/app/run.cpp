@@ -319,7 +319,8 @@ core::TapResult run_engine(const PreparedRun& run, core::SampleSink* sink, Serie
           run.material.mass * run.bsr.n_particles / static_cast<double>(br.result.final_z.size()));
     return br.result;
   }
-  const core::TapResult r = dem::run_dem(run.dem, *run.tap, sink);
+  dem::AnyScene scene = *run.scene;
+  const core::TapResult r = dem::run_dem(run.dem, scene, *run.tap, sink);
   rec = make_record(run.c, r);
   rec.dt = run.dem.dt;
   if (writer) writer->finish();
@@ -358,7 +359,9 @@ PreparedRun prepare(const core::Case& case_) {
     }
     return run;
   }
-  run.dem = dem::dem_parameters(c);
+  std::optional<dem::AnyScene> scene;
+  run.dem = dem::dem_parameters(c, &scene);
+  run.scene = std::make_shared<const dem::AnyScene>(std::move(*scene));
   run.warnings = run.dem.warnings;
   if (run.cg.enabled && !c.boolean("output.write_file"))
     run.warnings.push_back(

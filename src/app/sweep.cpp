@@ -469,7 +469,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   // run's case is validated before anything runs, so a bad value stops the sweep up front.
   const std::size_t n_points = spec.point_count();
   const std::size_t members = static_cast<std::size_t>(spec.ensemble);
-  std::vector<core::Case> cases;
+  std::vector<PreparedRun> prepared;
   std::set<std::string> warnings;
   const core::Case base = c.without_sweep();
   for (std::size_t p = 0; p < n_points; ++p) {
@@ -494,15 +494,16 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
       // Multi-column scenes (issue #4): each member is also its own random packing.
       if (members > 1 && run.string("scene.type") != "column1d")
         run = run.with("packing.seed", run.integer("packing.seed") + static_cast<std::int64_t>(m));
-      // Validates the combination (e.g. the stability limit) before anything runs.
-      for (const auto& w : validate_case(run)) warnings.insert(w);
+      // Validates the combination (e.g. the stability limit) before anything runs; each run is
+      // prepared (parsed, its scene built) once.
+      prepared.push_back(prepare(run));
+      for (const auto& w : prepared.back().warnings) warnings.insert(w);
       SweepRunRow row;
       row.point = p;
       row.member = m;
       row.swept = swept;
       row.file = std::filesystem::path("runs") / fmt::format("p{:04d}_m{:02d}.h5", p, m);
       res.runs.push_back(row);
-      cases.push_back(run);
     }
   }
 
@@ -519,7 +520,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
     for (std::size_t i = next++; i < res.runs.size(); i = next++) {
       SweepRunRow& row = res.runs[i];
       const auto file = res.folder / row.file;
-      const std::string text = cases[i].to_toml();
+      const std::string text = prepared[i].c.to_toml();
       bool done = false;
       if (!options.force && std::filesystem::exists(file)) {
         try {
@@ -534,7 +535,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
       }
       if (!done) {
         try {
-          row.record = run_case(cases[i], {file, nullptr});
+          row.record = run_case(prepared[i], {file, nullptr});
         } catch (const std::exception& e) {
           row.record = RunRecord{};
           row.record.status = "failed";

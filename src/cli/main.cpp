@@ -46,12 +46,13 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
                  "(use `tapdecay sweep`).\n",
                  file.c_str());
   const core::Case one = c.without_sweep();
-  for (const auto& w : app::validate_case(one)) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  const app::PreparedRun prepared = app::prepare(one);  // parsed and built once
+  for (const auto& w : prepared.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressPrinter progress;
   app::RunOptions opt;
   if (one.boolean("output.write_file")) opt.file = app::run_file_path(one);
   opt.progress = quiet ? nullptr : &progress;
-  const app::RunRecord r = app::run_case(one, opt);
+  const app::RunRecord r = app::run_case(prepared, opt);
   progress.done();
   if (!opt.file.empty()) {
     auto json = opt.file;

@@ -10,7 +10,7 @@
 
 namespace tapdecay::dem {
 
-DemParameters dem_parameters(const core::Case& c) {
+DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built) {
   DemParameters p{};
   p.n_particles = static_cast<int>(c.integer("scene.n_particles"));
   p.diameter = c.real("particles.diameter");
@@ -87,7 +87,9 @@ DemParameters dem_parameters(const core::Case& c) {
     if (!problems.empty()) throw InputError(problems);
   }
 
-  const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, make_scene(p));
+  AnyScene scene = make_scene(p);
+  const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, scene);
+  if (built) built->emplace(std::move(scene));
   if (p.dt > limit && !p.allow_unstable) {
     std::ostringstream msg;
     msg << "integrator.dt_over_tc = " << c.real("integrator.dt_over_tc") << " gives dt = " << p.dt
@@ -126,6 +128,11 @@ TapResult run_dem(const DemParameters& p, Observer* observer) {
 
 TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink* sink) {
   AnyScene scene = make_scene(p);
+  return run_dem(p, scene, tap, sink);
+}
+
+TapResult run_dem(const DemParameters& p, AnyScene& scene, const Waveform& tap,
+                  core::SampleSink* sink) {
   return std::visit([&](auto& s) { return run_tap(s, tap, p.protocol, sink); }, scene);
 }
 

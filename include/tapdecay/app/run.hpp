@@ -23,6 +23,8 @@ struct PreparedRun {
   core::Case c;
   bool continuum = false;  // scene.engine = "bsr"
   dem::DemParameters dem{};
+  // The DEM scene, built once by prepare(); each run starts from a copy.
+  std::shared_ptr<const dem::AnyScene> scene;
   bsr::BsrSettings bsr;
   bsr::Material material;
   bridge::CgSettings cg;

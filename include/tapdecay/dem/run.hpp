@@ -2,6 +2,7 @@
 // explicit list (std::variant + std::visit), so that no virtual call happens per contact.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
@@ -33,10 +34,12 @@ struct DemParameters {
 };
 
 // Reads and cross-checks the parameters (dt against the stability limit). Throws InputError.
-DemParameters dem_parameters(const core::Case& c);
+using AnyScene = SceneVariant;  // scenes.hpp
+
+// The scene built for the stability check is moved into *built when given (built once per run).
+DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built = nullptr);
 
 // Box3D<true>: with friction (some mu > 0); Box3D<false>: without history and rotation.
-using AnyScene = SceneVariant;  // scenes.hpp
 AnyScene make_scene(const DemParameters& p);
 // The scene types make_scene() builds (the choices of the case key scene.type): column1d, and
 // slot2d and box3d, both a Box3D (slot2d with L2 = d).
@@ -45,5 +48,8 @@ std::vector<std::string> scene_names();
 // Runs relaxation and tap of the case's scene (with the waveform of p, or `tap`).
 TapResult run_dem(const DemParameters& p, Observer* observer = nullptr);
 TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink* sink);
+// On a scene made by make_scene(p) (or dem_parameters(c, &scene)).
+TapResult run_dem(const DemParameters& p, AnyScene& scene, const Waveform& tap,
+                  core::SampleSink* sink);
 
 }  // namespace tapdecay::dem
