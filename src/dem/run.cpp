@@ -26,6 +26,7 @@ DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built
   p.waveform = c.string("tap.waveform");
   p.dt = c.real("integrator.dt_over_tc") * p.contact_time;
   p.allow_unstable = c.boolean("integrator.allow_unstable");
+  p.contact_law = c.string("contact.law");
 
   // The normal law's constants per contact type, each from its own reduced mass (Eq. 3, 4 for the
   // linear spring-dashpot).
