@@ -4,8 +4,9 @@
 //   tapdecay theory [CASE.toml] [--n LIST] [--json]   the paper's predictions for a case
 //   tapdecay fit TABLE.csv [--absolute-sigma]         Eq. 5 fitted to (n, tau, sigma) sets, JSON
 //   tapdecay check CASE.toml                          validate and print the resolved case
-//   tapdecay schema [--markdown]                      every case key with its range and default
-//   tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored trajectories
+//   tapdecay schema [--markdown | --output T | --python] every case key; or an output table's
+//   fields tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored
+//   trajectories
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -181,7 +182,15 @@ int cmd_fit(const std::string& table, bool absolute_sigma) {
   return kExitOk;
 }
 
-int cmd_schema(bool markdown) {
+int cmd_schema(bool markdown, const std::string& output, bool python) {
+  if (python) {
+    std::printf("%s", app::output_schema_python().c_str());
+    return kExitOk;
+  }
+  if (!output.empty()) {
+    std::printf("%s", app::output_schema_markdown(output).c_str());
+    return kExitOk;
+  }
   std::printf("%s", (markdown ? core::schema_markdown() : core::schema_text()).c_str());
   return kExitOk;
 }
@@ -282,6 +291,13 @@ int main(int argc, char** argv) {
   auto* schema =
       app.add_subcommand("schema", "List every case key with its type, default and range");
   schema->add_flag("--markdown", markdown, "As a Markdown table (docs/cases.md)");
+  std::string schema_output;
+  bool schema_python = false;
+  schema->add_option("--output", schema_output,
+                     "Instead: the fields of an output table (run, points, fits) as Markdown "
+                     "(docs/output.md)");
+  schema->add_flag("--python", schema_python,
+                   "Instead: the output tables as the Python module postprocess/tdschema.py");
 
   // --- bridge (issue #5)
   std::string cg_out;
@@ -326,7 +342,7 @@ int main(int argc, char** argv) {
       std::printf("%s", c.to_toml().c_str());
       return tapdecay::kExitOk;
     }
-    if (*schema) return cmd_schema(markdown);
+    if (*schema) return cmd_schema(markdown, schema_output, schema_python);
     if (*cg) {  // bridge (issue #5)
       if (*cont_opt) cont.reconstruction = bsr::parse_reconstruction(cont_rec);
       return cmd_cg(file, cg_out, sets, *cont_opt ? &cont : nullptr);

@@ -40,9 +40,10 @@ std::vector<KeySpec> scene_keys() {
                "With every mu = 0 the engine runs without tangential history and rotation."),
       real_key_from("contact.base_friction", "contact.friction", 0.0, 10.0, false, false, "",
                     "mu at the tapped base; defaults to contact.friction."),
-      choice_key("contact.law", "linear_spring_dashpot", [] { return contact_law_names(); },
-                 "Normal contact law, from the registry of include/tapdecay/dem/contact_laws.hpp: "
-                 "linear_spring_dashpot is Eq. 1, 3, 4 (k_n, zeta_n from eps and t_c)."),
+      choice_key(
+          "contact.law", "linear_spring_dashpot", [] { return contact_law_names(); },
+          "Normal contact law, from the registry of include/tapdecay/dem/contact_laws.hpp: "
+          "linear_spring_dashpot is Eq. 1, 3, 4 (k_n, zeta_n from eps and t_c)."),
   };
 }
 

@@ -7,3 +7,8 @@ add_dependencies(cli_test tapdecay)
 tapdecay_test(app_bsr_engine_test SOURCES test_bsr_engine.cpp LIBS tapdecay_app LABEL physics)
 tapdecay_test(app_box3d_output_test SOURCES test_box3d_output.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 tapdecay_test(app_recipes_test SOURCES test_recipes.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300)
+
+# docs/cases.md, docs/output.md and postprocess/tdschema.py are generated from the code's tables.
+add_test(NAME docs.generated COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regen-docs.sh --check)
+set_tests_properties(docs.generated PROPERTIES LABELS unit
+  ENVIRONMENT "TAPDECAY=$<TARGET_FILE:tapdecay>")

@@ -66,6 +66,24 @@ class ScriptTestCase(unittest.TestCase):
         self.assertGreater(os.path.getsize(path), MIN_PNG_BYTES, f"{path} is nearly empty")
 
 
+class TestSchema(unittest.TestCase):
+    """tdio reads the run record by the code's field table (tdschema.py)."""
+
+    def test_required_summary_keys_are_record_fields(self):
+        import tdio
+        missing = [k for k in tdio.RUN_SUMMARY_KEYS if k not in tdio.RUN_FIELD_TYPES]
+        self.assertEqual(missing, [])
+
+    def test_summary_is_typed_by_the_table(self):
+        import tdio
+        typed = tdio.typed_summary({"n_particles": np.float64(10.0), "tau_r": np.float64(1.5),
+                                    "status": b"at_rest".decode(), "unknown": 3})
+        self.assertIsInstance(typed["n_particles"], int)
+        self.assertIsInstance(typed["tau_r"], float)
+        self.assertEqual(typed["status"], "at_rest")
+        self.assertEqual(typed["unknown"], 3)
+
+
 class TestHelp(ScriptTestCase):
     def test_help_of_each_script(self):
         for script in ("plot_run.py", "plot_sweep.py", "beta_table.py"):

@@ -8,6 +8,8 @@
 #include <limits>
 #include <span>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "tapdecay/io/table.hpp"
 
@@ -38,5 +40,11 @@ struct RunRecord {
 
 // The fields in the order they are written.
 std::span<const io::Field<RunRecord>> run_record_fields();
+
+// The generated descriptions: a Markdown table of "run", "points" or "fits" (docs/output.md), and
+// the Python module postprocess/tdschema.py (`tapdecay schema --output NAME`, `--python`).
+std::vector<std::string_view> output_table_names();
+std::string output_schema_markdown(std::string_view table);
+std::string output_schema_python();
 
 }  // namespace tapdecay::app
