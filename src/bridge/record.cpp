@@ -459,13 +459,13 @@ void write_coarse_grain(io::Location& where, const CgSeries& s) {
 }
 
 CgRecorder::CgRecorder(const CgSettings& s, double mass, const core::Waveform& tap,
-                       dem::Observer* forward)
+                       core::SampleSink* forward)
     : tap_(tap), forward_(forward) {
   series_.settings = s;
   series_.mass = mass;
 }
 
-void CgRecorder::sample(const dem::Sample& smp) {
+void CgRecorder::sample(const core::Sample& smp) {
   if (smp.z && smp.v && take_snapshot(smp.time, series_.settings.interval, next_)) {
     series_.time.push_back(smp.time);
     series_.base.push_back(base_position(tap_, smp.time));

@@ -123,7 +123,7 @@ std::vector<std::string> scene_names() {
   return {"column1d", "slot2d", "box3d"};
 }
 
-TapResult run_dem(const DemParameters& p, Observer* observer) {
+TapResult run_dem(const DemParameters& p, core::SampleSink* observer) {
   return run_dem(p, *make_waveform(p.waveform, p.frequency, p.amplitude), observer);
 }
 

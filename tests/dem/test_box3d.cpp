@@ -231,9 +231,9 @@ TEST(Box3D, SlotKeepsTheMotionInItsPlane) {
 }
 
 // Every step's energy, for a brute-force tau_r.
-class EverySample : public Observer {
+class EverySample : public core::SampleSink {
  public:
-  void sample(const Sample& s) override {
+  void sample(const core::Sample& s) override {
     t.push_back(s.time);
     e.push_back(s.energy);
   }

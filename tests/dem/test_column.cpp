@@ -43,9 +43,9 @@ Stats ensemble(std::vector<std::string> sets, int members) {
 
 // Records the energy of each free flight of a single ball: a new flight starts when the sampled
 // velocity has gone up (a bounce) since the previous sample; in flight it only goes down.
-class FlightEnergies : public Observer {
+class FlightEnergies : public core::SampleSink {
  public:
-  void sample(const Sample& s) override {
+  void sample(const core::Sample& s) override {
     if (s.contacts == 0 && (energies.empty() || s.v_cm > last_v_)) energies.push_back(s.energy);
     last_v_ = s.v_cm;
   }
@@ -152,9 +152,9 @@ TEST(Column, ElasticBallConservesEnergyOver1000Bounces) {
 TEST(Column, EnergyStartsAtZeroAndReachesThreshold) {
   const auto p =
       params({"scene.n_particles=3", "contact.restitution=0.9", "output.sample_interval=1e-3"});
-  struct First : Observer {
+  struct First : core::SampleSink {
     double e0 = -1;
-    void sample(const Sample& s) override {
+    void sample(const core::Sample& s) override {
       if (e0 < 0 && s.time == 0.0) e0 = std::abs(s.energy);
     }
   } obs;

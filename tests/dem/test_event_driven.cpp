@@ -137,13 +137,13 @@ TEST(EventDriven, TcModelCarriesABallThroughInelasticCollapse) {
 
 // From one DEM run: the state at the first contact-free sample after the tap, and the first sample
 // at which E <= f E0 for each level f.
-class DemRecorder : public Observer {
+class DemRecorder : public core::SampleSink {
  public:
   DemRecorder(double after, double e0)
       : after_(after),
         e0_(e0),
         crossing(kLevels.size(), std::numeric_limits<double>::quiet_NaN()) {}
-  void sample(const Sample& s) override {
+  void sample(const core::Sample& s) override {
     if (s.time <= after_) return;
     if (!found && s.contacts == 0) {
       found = true;

@@ -5,11 +5,11 @@
 #include <cstdio>
 #include <string>
 
-#include "tapdecay/dem/engine.hpp"
+#include "tapdecay/core/protocol.hpp"
 
 namespace tapdecay::app {
 
-class ProgressPrinter final : public dem::Observer {
+class ProgressPrinter final : public core::SampleSink {
  public:
   explicit ProgressPrinter(std::FILE* out = stderr, double line_interval_s = 10.0);
   ~ProgressPrinter() override;

@@ -11,8 +11,8 @@
 
 #include "tapdecay/bridge/coarse_grain.hpp"
 #include "tapdecay/core/case.hpp"
+#include "tapdecay/core/protocol.hpp"
 #include "tapdecay/core/tap.hpp"
-#include "tapdecay/dem/engine.hpp"
 #include "tapdecay/io/hdf5.hpp"
 
 namespace tapdecay::bridge {
@@ -85,10 +85,11 @@ double base_position(const core::Waveform& tap, double t);
 // Collects snapshots from the samples of a running DEM run (which must carry z and v, and x, y,
 // v_x, v_y in slot2d/box3d: the run's protocol.trajectories is switched on for it) and forwards
 // every call to `forward`.
-class CgRecorder final : public dem::Observer {
+class CgRecorder final : public core::SampleSink {
  public:
-  CgRecorder(const CgSettings& s, double mass, const core::Waveform& tap, dem::Observer* forward);
-  void sample(const dem::Sample& smp) override;
+  CgRecorder(const CgSettings& s, double mass, const core::Waveform& tap,
+             core::SampleSink* forward);
+  void sample(const core::Sample& smp) override;
   void progress(double t, double e, double thr) override;
   // Coarse-grains the snapshots and writes /coarse_grain into f.
   void finish(io::Location& f);
@@ -97,7 +98,7 @@ class CgRecorder final : public dem::Observer {
  private:
   CgSeries series_;
   const core::Waveform& tap_;
-  dem::Observer* forward_;
+  core::SampleSink* forward_;
   double next_ = 0.0;
 };
 

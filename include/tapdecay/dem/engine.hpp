@@ -41,8 +41,6 @@ struct Protocol {
   double settle_kinetic_fraction = 0.1;  // of the rest threshold
 };
 
-using Sample = core::Sample;
-using Observer = core::SampleSink;
 using TapResult = core::TapResult;
 
 // One velocity-Verlet step of any scene, t -> t + dt, with the base at its state at t + dt. Returns
@@ -277,7 +275,8 @@ class DemEngine {
 };
 
 template <class Scene>
-TapResult run_tap(Scene& scene, const Waveform& tap, const Protocol& p, Observer* obs = nullptr) {
+TapResult run_tap(Scene& scene, const Waveform& tap, const Protocol& p,
+                  core::SampleSink* obs = nullptr) {
   DemEngine<Scene> engine(scene, p);
   return core::run_protocol(engine, tap, p.common(), obs);
 }

@@ -46,7 +46,7 @@ AnyScene make_scene(const DemParameters& p);
 std::vector<std::string> scene_names();
 
 // Runs relaxation and tap of the case's scene (with the waveform of p, or `tap`).
-TapResult run_dem(const DemParameters& p, Observer* observer = nullptr);
+TapResult run_dem(const DemParameters& p, core::SampleSink* observer = nullptr);
 TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink* sink);
 // On a scene made by make_scene(p) (or dem_parameters(c, &scene)).
 TapResult run_dem(const DemParameters& p, AnyScene& scene, const Waveform& tap,
