@@ -59,6 +59,88 @@ std::filesystem::path sweep_folder(const core::Case& c) {
   return std::filesystem::path(c.string("output.directory")) / run_name(c);
 }
 
+namespace {
+
+double mean(const std::vector<double>& v) {
+  return v.empty() ? std::nan("") : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
+}
+// The sample standard deviation (0 for one value, NaN for none).
+double stdev(const std::vector<double>& v) {
+  if (v.size() < 2) return v.empty() ? std::nan("") : 0.0;
+  const double m = mean(v);
+  double s = 0.0;
+  for (double x : v) s += (x - m) * (x - m);
+  return std::sqrt(s / double(v.size() - 1));
+}
+
+// The ensemble statistics of a point from its members' records; returns the first record of a
+// member that did not fail (null if every member failed).
+const RunRecord* add_member_statistics(SweepPointRow& pt,
+                                       const std::vector<const SweepRunRow*>& rows) {
+  const RunRecord* first = nullptr;
+  std::vector<double> taus, launches, emax;
+  for (const auto* r : rows) {
+    ++pt.n_members;
+    if (r->record.status == "failed") continue;
+    if (!first) first = &r->record;
+    if (r->record.status == "at_rest") {
+      ++pt.n_at_rest;
+      taus.push_back(r->record.tau_r);
+    }
+    launches.push_back(r->record.launch_velocity);
+    emax.push_back(r->record.e_max / r->record.e0);
+  }
+  pt.tau_r_mean = mean(taus);
+  pt.tau_r_std = stdev(taus);
+  pt.tau_r_sem = taus.empty() ? std::nan("") : pt.tau_r_std / std::sqrt(double(taus.size()));
+  pt.launch_velocity_mean = mean(launches);
+  pt.launch_velocity_std = stdev(launches);
+  pt.e_max_over_e0_mean = mean(emax);
+  return first;
+}
+
+// The point's parameters from a member's record (`any`: the last member that did not fail), and
+// the theory at the unperturbed amplitude A = (A/d) d (Eq. 5, 7, 12, 15), fed the peak speed of the
+// runs' waveform (their v_peak, theory::tap_of), scaled from the first member's amplitude to A:
+// v_peak is proportional to A for every waveform (exactly v_peak when the first member is
+// unperturbed, as in every sweep).
+void add_parameters_and_theory(SweepPointRow& pt, const RunRecord& any, const RunRecord& first) {
+  pt.n_particles = static_cast<double>(any.n_particles);
+  pt.restitution = any.restitution;
+  pt.amplitude_over_d = any.amplitude_over_d;
+  pt.frequency = any.frequency;
+  pt.diameter = any.diameter;
+  pt.gravity = any.gravity;
+  pt.threshold = any.threshold;
+  pt.v_peak = any.v_peak;
+  const double a0 = pt.amplitude_over_d * pt.diameter;
+  const theory::Tap tap{first.v_peak * (a0 / first.amplitude), pt.gravity};
+  if (!(pt.restitution < 1.0)) return;
+  const auto th = theory::rest_time_predictions(static_cast<int>(pt.n_particles), pt.restitution,
+                                                tap, pt.threshold, pt.launch_velocity_mean);
+  pt.theory_alpha = th.self_consistent.alpha;
+  pt.theory_gamma = th.self_consistent.gamma;
+  pt.theory_tau_r = th.self_consistent.tau_r;
+  pt.theory_tau_r_printed = th.printed.tau_r;
+  if (std::isfinite(th.launch.tau_r)) {
+    pt.theory_alpha_launch = th.launch.alpha;
+    pt.theory_gamma_launch = th.launch.gamma;
+    pt.theory_tau_r_launch = th.launch.tau_r;
+  }
+}
+
+// Every member failed: the point is placed by its swept values where they name these columns.
+void place_by_swept_values(SweepPointRow& pt, const std::vector<std::string>& keys) {
+  pt.n_particles = pt.restitution = pt.amplitude_over_d = std::nan("");
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    if (keys[k] == kNKey) pt.n_particles = as_number(pt.swept[k]);
+    if (keys[k] == "contact.restitution") pt.restitution = as_number(pt.swept[k]);
+    if (keys[k] == "tap.amplitude_over_d") pt.amplitude_over_d = as_number(pt.swept[k]);
+  }
+}
+
+}  // namespace
+
 std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys,
                                             const std::vector<SweepRunRow>& runs) {
   std::map<std::size_t, std::vector<const SweepRunRow*>> by_point;
@@ -74,172 +156,115 @@ std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys
     for (std::size_t k = 0; k < keys.size(); ++k)
       if (keys[k] != kNKey) set_key.push_back(core::format_value(pt.swept[k]));
     pt.set = set_of.emplace(set_key, set_of.size()).first->second;
-    const RunRecord *any = nullptr, *first = nullptr;
-    std::vector<double> taus, launches, emax;
-    for (const auto* r : rows) {
-      ++pt.n_members;
-      if (r->record.status == "failed") continue;
-      any = &r->record;
-      if (!first) first = any;
-      if (r->record.status == "at_rest") {
-        ++pt.n_at_rest;
-        taus.push_back(r->record.tau_r);
-      }
-      launches.push_back(r->record.launch_velocity);
-      emax.push_back(r->record.e_max / r->record.e0);
-    }
-    auto mean = [](const std::vector<double>& v) {
-      return v.empty() ? std::nan("") : std::accumulate(v.begin(), v.end(), 0.0) / double(v.size());
-    };
-    auto stdev = [&](const std::vector<double>& v) {
-      if (v.size() < 2) return v.empty() ? std::nan("") : 0.0;
-      const double m = mean(v);
-      double s = 0.0;
-      for (double x : v) s += (x - m) * (x - m);
-      return std::sqrt(s / double(v.size() - 1));
-    };
-    pt.tau_r_mean = mean(taus);
-    pt.tau_r_std = stdev(taus);
-    pt.tau_r_sem = taus.empty() ? std::nan("") : pt.tau_r_std / std::sqrt(double(taus.size()));
-    pt.launch_velocity_mean = mean(launches);
-    pt.launch_velocity_std = stdev(launches);
-    pt.e_max_over_e0_mean = mean(emax);
-    if (any) {
-      pt.n_particles = static_cast<double>(any->n_particles);
-      pt.restitution = any->restitution;
-      pt.amplitude_over_d = any->amplitude_over_d;
-      pt.frequency = any->frequency;
-      pt.diameter = any->diameter;
-      pt.gravity = any->gravity;
-      pt.threshold = any->threshold;
-      pt.v_peak = any->v_peak;
-      // Theory at the unperturbed amplitude A = (A/d) d (Eq. 5, 7, 12, 15), fed the peak speed of
-      // the runs' waveform (their v_peak, theory::tap_of), scaled from the first member's
-      // amplitude to A: v_peak is proportional to A for every waveform (exactly v_peak when the
-      // first member is unperturbed, as in every sweep).
-      const double a0 = pt.amplitude_over_d * pt.diameter;
-      const theory::Tap tap{first->v_peak * (a0 / first->amplitude), pt.gravity};
-      if (pt.restitution < 1.0) {
-        const auto th =
-            theory::rest_time_predictions(static_cast<int>(pt.n_particles), pt.restitution, tap,
-                                          pt.threshold, pt.launch_velocity_mean);
-        pt.theory_alpha = th.self_consistent.alpha;
-        pt.theory_gamma = th.self_consistent.gamma;
-        pt.theory_tau_r = th.self_consistent.tau_r;
-        pt.theory_tau_r_printed = th.printed.tau_r;
-        if (std::isfinite(th.launch.tau_r)) {
-          pt.theory_alpha_launch = th.launch.alpha;
-          pt.theory_gamma_launch = th.launch.gamma;
-          pt.theory_tau_r_launch = th.launch.tau_r;
-        }
-      }
-    } else {
-      // Every member failed: place the point by its swept values where they name these columns.
-      pt.n_particles = pt.restitution = pt.amplitude_over_d = std::nan("");
-      for (std::size_t k = 0; k < keys.size(); ++k) {
-        if (keys[k] == kNKey) pt.n_particles = as_number(pt.swept[k]);
-        if (keys[k] == "contact.restitution") pt.restitution = as_number(pt.swept[k]);
-        if (keys[k] == "tap.amplitude_over_d") pt.amplitude_over_d = as_number(pt.swept[k]);
-      }
-    }
+    const RunRecord* first = add_member_statistics(pt, rows);
+    const RunRecord* any = nullptr;
+    for (const auto* r : rows)
+      if (r->record.status != "failed") any = &r->record;
+    if (any)
+      add_parameters_and_theory(pt, *any, *first);
+    else
+      place_by_swept_values(pt, keys);
     points.push_back(pt);
   }
   return points;
 }
 
-SweepFits fit_points(const std::vector<std::string>& keys,
-                     const std::vector<SweepPointRow>& points) {
-  SweepFits fits;
-  if (std::find(keys.begin(), keys.end(), kNKey) == keys.end()) return fits;
-  std::map<std::size_t, std::vector<const SweepPointRow*>> sets;
-  for (const auto& p : points) sets[p.set].push_back(&p);
-  std::vector<theory::RestTimeSet> joint;
-  std::vector<std::size_t> joint_rows;
-  for (const auto& [set, rows] : sets) {
-    SweepFitRow f;
-    f.set = set;
-    std::string label;
-    for (std::size_t k = 0; k < keys.size(); ++k)
-      if (keys[k] != kNKey) {
-        if (!label.empty()) label += ", ";
-        label += short_name(keys[k]);
-        label += '=';
-        label += value_text(rows.front()->swept[k]);
-      }
-    if (label.empty())
-      label = fmt::format("eps={:g}, A/d={:g}", rows.front()->restitution,
-                          rows.front()->amplitude_over_d);
-    f.label = label;
-    f.restitution = rows.front()->restitution;
-    f.amplitude_over_d = rows.front()->amplitude_over_d;
-    theory::RestTimeSet data;
-    for (const auto* p : rows) {
-      if (!std::isfinite(p->tau_r_mean)) continue;
-      data.n.push_back(p->n_particles);
-      data.tau.push_back(p->tau_r_mean);
-      const double sem = std::isfinite(p->tau_r_sem) ? p->tau_r_sem : 0.0;
-      data.sigma.push_back(std::hypot(sem, kRelativeFloor * p->tau_r_mean));
+namespace {
+
+std::string set_label(const std::vector<std::string>& keys, const SweepPointRow& p) {
+  std::string label;
+  for (std::size_t k = 0; k < keys.size(); ++k)
+    if (keys[k] != kNKey) {
+      if (!label.empty()) label += ", ";
+      label += short_name(keys[k]);
+      label += '=';
+      label += value_text(p.swept[k]);
     }
-    f.n_points = static_cast<int>(data.n.size());
-    f.alpha = f.beta = f.gamma = f.alpha_err = f.beta_err = f.gamma_err = f.reduced_chi2 =
-        std::nan("");
-    f.gamma_theory = rows.front()->theory_gamma;
-    f.gamma_launch = rows.front()->theory_gamma_launch;
-    // With the launch speed measured per point, gamma_launch varies slightly with N; the set uses
-    // the mean over its points.
-    {
-      double sum = 0;
-      int cnt = 0;
-      for (const auto* p : rows)
-        if (std::isfinite(p->theory_gamma_launch) && p->theory_gamma_launch > 0) {
-          sum += p->theory_gamma_launch;
-          ++cnt;
-        }
-      f.gamma_launch = cnt ? sum / cnt : std::nan("");
-    }
-    f.beta_gamma_theory = f.beta_gamma_theory_err = f.beta_gamma_launch = f.beta_gamma_launch_err =
-        std::nan("");
-    auto fixed_gamma_fit = [&](double gamma, double& beta, double& beta_err) {
-      if (!(std::isfinite(gamma) && data.n.size() >= 3)) return;
-      try {
-        const auto r = theory::fit_rest_time_fixed_gamma(data.n, data.tau, data.sigma, gamma);
-        if (r.converged) {
-          beta = r.params[1];
-          beta_err = r.std_errors[1];
-        }
-      } catch (const std::exception&) {
-      }
-    };
-    fixed_gamma_fit(f.gamma_theory, f.beta_gamma_theory, f.beta_gamma_theory_err);
-    fixed_gamma_fit(f.gamma_launch, f.beta_gamma_launch, f.beta_gamma_launch_err);
-    if (data.n.size() >= 4) {
-      try {
-        const auto r = theory::fit_rest_time(data.n, data.tau, data.sigma);
-        f.alpha = r.params[0], f.beta = r.params[1], f.gamma = r.params[2];
-        f.alpha_err = r.std_errors[0], f.beta_err = r.std_errors[1], f.gamma_err = r.std_errors[2];
-        f.reduced_chi2 = r.reduced_chi2;
-        f.converged = r.converged;
-        joint.push_back(data);
-        joint_rows.push_back(fits.sets.size());
-      } catch (const std::exception&) {
-        f.converged = false;
-      }
-    }
-    fits.sets.push_back(f);
+  if (label.empty()) label = fmt::format("eps={:g}, A/d={:g}", p.restitution, p.amplitude_over_d);
+  return label;
+}
+
+// The set's points with a mean tau_r, each weighted by its standard error with a relative floor.
+theory::RestTimeSet fit_data(const std::vector<const SweepPointRow*>& rows) {
+  theory::RestTimeSet data;
+  for (const auto* p : rows) {
+    if (!std::isfinite(p->tau_r_mean)) continue;
+    data.n.push_back(p->n_particles);
+    data.tau.push_back(p->tau_r_mean);
+    const double sem = std::isfinite(p->tau_r_sem) ? p->tau_r_sem : 0.0;
+    data.sigma.push_back(std::hypot(sem, kRelativeFloor * p->tau_r_mean));
   }
-  auto mean_of_column = [&](double SweepFitRow::*col, double& mean, double& sem) {
-    std::vector<double> v;
-    for (const auto& f : fits.sets)
-      if (std::isfinite(f.*col)) v.push_back(f.*col);
-    mean = sem = std::nan("");
-    if (v.empty()) return;
-    const auto m = theory::mean_of(v);
-    mean = m.mean;
-    sem = m.sem;
-  };
-  mean_of_column(&SweepFitRow::beta_gamma_theory, fits.beta_gamma_theory_mean,
+  return data;
+}
+
+// Eq. 5 with gamma held (alpha, beta free), as the paper's model fixes it.
+void fixed_gamma_fit(const theory::RestTimeSet& data, double gamma, double& beta,
+                     double& beta_err) {
+  beta = beta_err = std::nan("");
+  if (!(std::isfinite(gamma) && data.n.size() >= 3)) return;
+  try {
+    const auto r = theory::fit_rest_time_fixed_gamma(data.n, data.tau, data.sigma, gamma);
+    if (r.converged) {
+      beta = r.params[1];
+      beta_err = r.std_errors[1];
+    }
+  } catch (const std::exception&) {
+  }
+}
+
+// One data set's row: its label, the free Eq. 5 fit and the fits with gamma held. Returns whether
+// the free fit ran (the set then joins the shared-beta fit).
+bool fit_set(const std::vector<std::string>& keys, const std::vector<const SweepPointRow*>& rows,
+             const theory::RestTimeSet& data, SweepFitRow& f) {
+  f.label = set_label(keys, *rows.front());
+  f.restitution = rows.front()->restitution;
+  f.amplitude_over_d = rows.front()->amplitude_over_d;
+  f.n_points = static_cast<std::int64_t>(data.n.size());
+  f.alpha = f.beta = f.gamma = f.alpha_err = f.beta_err = f.gamma_err = f.reduced_chi2 =
+      std::nan("");
+  f.gamma_theory = rows.front()->theory_gamma;
+  // With the launch speed measured per point, gamma_launch varies slightly with N; the set uses
+  // the mean over its points.
+  std::vector<double> launch;
+  for (const auto* p : rows)
+    if (std::isfinite(p->theory_gamma_launch) && p->theory_gamma_launch > 0)
+      launch.push_back(p->theory_gamma_launch);
+  f.gamma_launch = launch.empty() ? std::nan("")
+                                  : std::accumulate(launch.begin(), launch.end(), 0.0) /
+                                        static_cast<double>(launch.size());
+  fixed_gamma_fit(data, f.gamma_theory, f.beta_gamma_theory, f.beta_gamma_theory_err);
+  fixed_gamma_fit(data, f.gamma_launch, f.beta_gamma_launch, f.beta_gamma_launch_err);
+  if (data.n.size() < 4) return false;
+  try {
+    const auto r = theory::fit_rest_time(data.n, data.tau, data.sigma);
+    f.alpha = r.params[0], f.beta = r.params[1], f.gamma = r.params[2];
+    f.alpha_err = r.std_errors[0], f.beta_err = r.std_errors[1], f.gamma_err = r.std_errors[2];
+    f.reduced_chi2 = r.reduced_chi2;
+    f.converged = r.converged;
+    return true;
+  } catch (const std::exception&) {
+    f.converged = false;
+    return false;
+  }
+}
+
+// The mean of a column over the sets where it is finite, and its standard error.
+void mean_of_column(const SweepFits& fits, double SweepFitRow::*col, double& mean, double& sem) {
+  std::vector<double> v;
+  for (const auto& f : fits.sets)
+    if (std::isfinite(f.*col)) v.push_back(f.*col);
+  mean = sem = std::nan("");
+  if (v.empty()) return;
+  const auto m = theory::mean_of(v);
+  mean = m.mean;
+  sem = m.sem;
+}
+
+// Over the sets: the mean beta of the converged fits (the paper's method) and one shared beta.
+void combine_sets(SweepFits& fits, const std::vector<theory::RestTimeSet>& joint) {
+  mean_of_column(fits, &SweepFitRow::beta_gamma_theory, fits.beta_gamma_theory_mean,
                  fits.beta_gamma_theory_sem);
-  mean_of_column(&SweepFitRow::beta_gamma_launch, fits.beta_gamma_launch_mean,
+  mean_of_column(fits, &SweepFitRow::beta_gamma_launch, fits.beta_gamma_launch_mean,
                  fits.beta_gamma_launch_sem);
   std::vector<double> betas;
   for (const auto& f : fits.sets)
@@ -251,14 +276,32 @@ SweepFits fit_points(const std::vector<std::string>& keys,
     fits.beta_sem = m.sem;
     fits.valid = true;
   }
-  if (joint.size() >= 1) {
-    try {
-      const auto j = theory::fit_rest_time_shared_beta(joint);
-      fits.beta_joint = j.beta;
-      fits.beta_joint_err = j.beta_err;
-    } catch (const std::exception&) {
-    }
+  if (joint.empty()) return;
+  try {
+    const auto j = theory::fit_rest_time_shared_beta(joint);
+    fits.beta_joint = j.beta;
+    fits.beta_joint_err = j.beta_err;
+  } catch (const std::exception&) {
   }
+}
+
+}  // namespace
+
+SweepFits fit_points(const std::vector<std::string>& keys,
+                     const std::vector<SweepPointRow>& points) {
+  SweepFits fits;
+  if (std::find(keys.begin(), keys.end(), kNKey) == keys.end()) return fits;
+  std::map<std::int64_t, std::vector<const SweepPointRow*>> sets;
+  for (const auto& p : points) sets[p.set].push_back(&p);
+  std::vector<theory::RestTimeSet> joint;
+  for (const auto& [set, rows] : sets) {
+    SweepFitRow f;
+    f.set = set;
+    const theory::RestTimeSet data = fit_data(rows);
+    if (fit_set(keys, rows, data, f)) joint.push_back(data);
+    fits.sets.push_back(f);
+  }
+  combine_sets(fits, joint);
   return fits;
 }
 
@@ -457,45 +500,42 @@ std::span<const io::Field<SweepFitRow>> sweep_fit_fields() {
   return kFitFields;
 }
 
-SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  const core::SweepSpec& spec = c.sweep();
-  SweepResult res;
-  res.folder = sweep_folder(c);
-  for (const auto& a : spec.axes) res.keys.push_back(a.key);
-  std::filesystem::create_directories(res.folder / "runs");
+namespace {
 
-  // The tasks: every point of the product (first axis slowest) times every ensemble member. Each
-  // run's case is validated before anything runs, so a bad value stops the sweep up front.
-  const std::size_t n_points = spec.point_count();
+// The point's value of each axis (first axis slowest).
+std::vector<core::Value> point_values(const core::SweepSpec& spec, std::size_t p) {
+  std::vector<std::size_t> idx(spec.axes.size());
+  for (std::size_t k = spec.axes.size(); k-- > 0;) {
+    idx[k] = p % spec.axes[k].values.size();
+    p /= spec.axes[k].values.size();
+  }
+  std::vector<core::Value> swept;
+  for (std::size_t k = 0; k < spec.axes.size(); ++k) swept.push_back(spec.axes[k].values[idx[k]]);
+  return swept;
+}
+
+// The tasks: every point of the product times every ensemble member, each prepared (validated,
+// its scene built) before anything runs, so that a bad value stops the sweep up front.
+std::vector<PreparedRun> plan_runs(const core::Case& c, SweepResult& res) {
+  const core::SweepSpec& spec = c.sweep();
   const std::size_t members = static_cast<std::size_t>(spec.ensemble);
   std::vector<PreparedRun> prepared;
   std::set<std::string> warnings;
   const core::Case base = c.without_sweep();
-  for (std::size_t p = 0; p < n_points; ++p) {
-    std::vector<core::Value> swept;
+  for (std::size_t p = 0; p < spec.point_count(); ++p) {
+    const std::vector<core::Value> swept = point_values(spec, p);
     core::Case point = base;
-    std::size_t rem = p;
-    std::vector<std::size_t> idx(spec.axes.size());
-    for (std::size_t k = spec.axes.size(); k-- > 0;) {
-      idx[k] = rem % spec.axes[k].values.size();
-      rem /= spec.axes[k].values.size();
-    }
-    for (std::size_t k = 0; k < spec.axes.size(); ++k) {
-      swept.push_back(spec.axes[k].values[idx[k]]);
-      point = point.with(spec.axes[k].key, swept.back());
-    }
+    for (std::size_t k = 0; k < spec.axes.size(); ++k)
+      point = point.with(spec.axes[k].key, swept[k]);
     for (std::size_t m = 0; m < members; ++m) {
       core::Case run = point;
       if (members > 1)
         run = run.with("tap.amplitude_relative_shift",
                        point.real("tap.amplitude_relative_shift") +
                            static_cast<double>(m) * spec.perturbation);
-      // Multi-column scenes (issue #4): each member is also its own random packing.
+      // Multi-column scenes: each member is also its own random packing.
       if (members > 1 && run.string("scene.type") != "column1d")
         run = run.with("packing.seed", run.integer("packing.seed") + static_cast<std::int64_t>(m));
-      // Validates the combination (e.g. the stability limit) before anything runs; each run is
-      // prepared (parsed, its scene built) once.
       prepared.push_back(prepare(run));
       for (const auto& w : prepared.back().warnings) warnings.insert(w);
       SweepRunRow row;
@@ -506,60 +546,76 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
       res.runs.push_back(row);
     }
   }
-
   for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  return prepared;
+}
+
+// A run file of the same case is read back instead of running the point again (unless forced); a
+// failing run is recorded as failed, with its message, and does not stop the others.
+void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesystem::path& file,
+                  bool force) {
+  if (!force && std::filesystem::exists(file)) {
+    try {
+      if (read_case_text(file) == run.c.to_toml()) {
+        row.record = read_run_record(file);
+        row.reused = true;
+        return;
+      }
+    } catch (const std::exception&) {
+      // An unreadable or foreign file: run the point again.
+    }
+  }
+  try {
+    row.record = run_case(run, {file, nullptr});
+  } catch (const std::exception& e) {
+    row.record = RunRecord{};
+    row.record.status = "failed";
+    row.record.message = e.what();
+    row.record.tau_r = std::nan("");
+  }
+}
+
+void report_run(const SweepResult& res, const SweepRunRow& row, std::size_t k, bool members) {
+  std::string where;
+  for (std::size_t a = 0; a < res.keys.size(); ++a) {
+    if (!where.empty()) where += ' ';
+    where += short_name(res.keys[a]);
+    where += '=';
+    where += value_text(row.swept[a]);
+  }
+  if (members) where += fmt::format(" m={}", row.member);
+  if (row.record.status == "failed")
+    std::fprintf(stderr, "[%zu/%zu] %s FAILED: %s\n", k, res.runs.size(), where.c_str(),
+                 row.record.message.c_str());
+  else
+    std::fprintf(stderr, "[%zu/%zu] %s tau_r = %.5g s%s\n", k, res.runs.size(), where.c_str(),
+                 row.record.tau_r, row.reused ? " (done before)" : "");
+}
+
+}  // namespace
+
+SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const core::SweepSpec& spec = c.sweep();
+  SweepResult res;
+  res.folder = sweep_folder(c);
+  for (const auto& a : spec.axes) res.keys.push_back(a.key);
+  std::filesystem::create_directories(res.folder / "runs");
+  const std::vector<PreparedRun> prepared = plan_runs(c, res);
 
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(spec.jobs);
   if (jobs <= 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   jobs = std::min<int>(jobs, static_cast<int>(res.runs.size()));
-
-  std::atomic<std::size_t> next{0};
-  std::atomic<std::size_t> finished{0};
+  std::atomic<std::size_t> next{0}, finished{0};
   std::mutex print;
   auto worker = [&] {
     for (std::size_t i = next++; i < res.runs.size(); i = next++) {
       SweepRunRow& row = res.runs[i];
-      const auto file = res.folder / row.file;
-      const std::string text = prepared[i].c.to_toml();
-      bool done = false;
-      if (!options.force && std::filesystem::exists(file)) {
-        try {
-          if (read_case_text(file) == text) {
-            row.record = read_run_record(file);
-            row.reused = true;
-            done = true;
-          }
-        } catch (const std::exception&) {
-          // An unreadable or foreign file: run the point again.
-        }
-      }
-      if (!done) {
-        try {
-          row.record = run_case(prepared[i], {file, nullptr});
-        } catch (const std::exception& e) {
-          row.record = RunRecord{};
-          row.record.status = "failed";
-          row.record.message = e.what();
-          row.record.tau_r = std::nan("");
-        }
-      }
+      run_or_reuse(row, prepared[i], res.folder / row.file, options.force);
       const std::size_t k = ++finished;
       if (!options.quiet || row.record.status == "failed") {
         std::lock_guard<std::mutex> lock(print);
-        std::string where;
-        for (std::size_t a = 0; a < res.keys.size(); ++a) {
-          if (!where.empty()) where += ' ';
-          where += short_name(res.keys[a]);
-          where += '=';
-          where += value_text(row.swept[a]);
-        }
-        if (members > 1) where += fmt::format(" m={}", row.member);
-        if (row.record.status == "failed")
-          std::fprintf(stderr, "[%zu/%zu] %s FAILED: %s\n", k, res.runs.size(), where.c_str(),
-                       row.record.message.c_str());
-        else
-          std::fprintf(stderr, "[%zu/%zu] %s tau_r = %.5g s%s\n", k, res.runs.size(), where.c_str(),
-                       row.record.tau_r, row.reused ? " (done before)" : "");
+        report_run(res, row, k, spec.ensemble > 1);
       }
     }
   };
