@@ -4,7 +4,7 @@ add_executable(tapdecay_dt_study dt_study.cpp)
 target_link_libraries(tapdecay_dt_study PRIVATE tapdecay_app tapdecay_warnings)
 add_executable(tapdecay_bsr_work_precision bsr_work_precision.cpp)
 target_link_libraries(tapdecay_bsr_work_precision PRIVATE tapdecay_app tapdecay_warnings)
-# The bridge (issue #5): coarse-graining, direct sum against the FFT path.
+# The bridge (docs/bridge.md): coarse-graining, direct sum against the FFT path.
 add_executable(tapdecay_cg_fft cg_fft.cpp)
 target_link_libraries(tapdecay_cg_fft PRIVATE tapdecay_bridge tapdecay_warnings)
 add_executable(tapdecay_box3d_throughput box3d_throughput.cpp)

@@ -1,16 +1,17 @@
-// Work against precision of the continuum (BSR) solver (bench/README.md, issue #3 deliverable 7):
-// the Lagrangian mass-coordinate column integrated by CVODE, for a fixed scene (eps = 0.9, A/d = 1,
-// f = 30 Hz, t_c = 1e-5 s, steel d = 5 mm; N = 5 and 20; kernels pure_bsr and density_aware), over
-// a matrix of CVODE relative tolerances x nodes per particle x methods. Every run goes through
-// bsr::run_bsr (relaxation, tap, E(t), tau_r) and records its wall and CPU time, CVODE's counters
-// of the tap (BsrResult::tap_stats), tau_r and the series E(t)/E0. The errors against the
-// references are computed by bench/plot_bsr_work_precision.py from the JSON written here.
+// Work against precision of the continuum (BSR) solver (bench/README.md, docs/performance.md "Work
+// against precision"): the Lagrangian mass-coordinate column integrated by CVODE, for a fixed scene
+// (eps = 0.9, A/d = 1, f = 30 Hz, t_c = 1e-5 s, steel d = 5 mm; N = 5 and 20; kernels pure_bsr and
+// density_aware), over a matrix of CVODE relative tolerances x nodes per particle x methods. Every
+// run goes through bsr::run_bsr (relaxation, tap, E(t), tau_r) and records its wall and CPU time,
+// CVODE's counters of the tap (BsrResult::tap_stats), tau_r and the series E(t)/E0. The errors
+// against the references are computed by bench/plot_bsr_work_precision.py from the JSON written
+// here.
 //
 // Three groups of runs:
 //   sens    sensitivity: `--members` runs of one setting (`--sens kernel:nodes,...` x `--n` x
 //           `--sens-methods` x `--sens-rtol`) with the tap amplitude changed by k * 1e-9 relative
-//           (k = 0 .. members-1), as the DEM's ensembles (#2): the spread of tau_r over them says
-//           whether tau_r is chaotic;
+//           (k = 0 .. members-1), as the DEM's ensembles (docs/cases.md): the spread of tau_r over
+//           them says whether tau_r is chaotic;
 //   ref     references: each of `--ref-methods` at `--ref-rtol` for every (kernel, N, nodes) of the
 //           matrix;
 //   matrix  every (kernel, N, method, nodes, rtol); bdf_gmres at `--gmres-nodes` only.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Kernel calibration (issue #5 item 6): fit one free parameter of a continuum (BSR) kernel so
+"""Kernel calibration (docs/bridge.md, "Kernel calibration"): fit one free parameter of a continuum (BSR) kernel so
 that the continuum's E(t) matches the DEM's over a training set of N; validate on held-out N.
 
     calibrate.py CASE [--param viscosity] [--target kernel|wall] [--train 2,4,6]

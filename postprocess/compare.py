@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""tapdecay compare -- the DEM against the continuum (BSR) on the same scene (issue #5 item 5).
+"""tapdecay compare -- the DEM against the continuum (BSR) on the same scene.
 
 Subcommands (docs/bridge.md, "Comparing the engines"):
 

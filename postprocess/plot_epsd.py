@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The eps -> eps^D rule (Eq. 21; issue #5 item 7) from slot2d/box3d sweeps in contact.restitution
+"""The eps -> eps^D rule (Eq. 21; docs/bridge.md, "The verdict report") from slot2d/box3d sweeps in contact.restitution
 at fixed N_L: tau_r against eps with the fitted D.
 
     plot_epsd.py runs/epsd_slot2d/results.h5 runs/epsd_box3d/results.h5 -o docs/figures/epsd.png

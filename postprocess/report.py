@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The bridge's verdict report (issue #5 item 7): Markdown with PNG figures, from existing sweep
+"""The bridge's verdict report (docs/bridge.md, "The verdict report"): Markdown with PNG figures, from existing sweep
 outputs, every number with the run file (or results table) it comes from.
 
     report.py --out OUTDIR [--runs-dir runs] [--dem A.h5 B.h5] [--bsr C.h5] [--eps-d X.h5 ...]
@@ -166,7 +166,7 @@ def beta_estimate(results_list, labels, n_boot):
 
 # --------------------------------------------------------------------------- eps^D
 
-# The lateral sizes over d of each scene (docs/cases.md of issue #4: box3d is L1 x L2, slot2d
+# The lateral sizes over d of each scene (docs/model.md, "Slots and boxes": box3d is L1 x L2, slot2d
 # L1 x d, so its scene.width_y_over_d, present in every resolved case, is not used).
 MIN_POINTS_D = 3  # a D from fewer points is not reported
 LATERAL_KEYS = {"box3d": ("width_x_over_d", "width_y_over_d"), "slot2d": ("width_x_over_d",)}
@@ -255,7 +255,7 @@ def eps_d_section(paths):
     for kind, D0 in expected.items():
         if kind not in found:
             lines.append(f"- **{kind}: not available** (no sweep with scene.type = \"{kind}\" "
-                         "among the inputs; the 2D/3D DEM of issue #4 is being built elsewhere). "
+                         "among the inputs). "
                          "Nothing is claimed.")
             verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", "not available", "no data"))
             continue
@@ -403,8 +403,8 @@ SWEEPS = ("fig2a", "fig2b", "bsr_beta", "bsr_calibrated", "epsd_slot2d", "epsd_b
 def run_missing(args):
     exe = compare.find_tapdecay(args.tapdecay)
     force = args.run == "all"
-    # Every sweep the report reads: the 1D DEM sets (#2), the continuum's (#3), and the slot2d and
-    # box3d beds of the eps^D fit and the Fig. 6 collapse (#4; fig6_L20 and fig6_L40 take ~40 and
+    # Every sweep the report reads: the 1D DEM sets, the continuum's, and the slot2d and
+    # box3d beds of the eps^D fit and the Fig. 6 collapse (fig6_L20 and fig6_L40 take ~40 and
     # ~20 CPU-minutes).
     for name in SWEEPS:
         case = os.path.join(ROOT, "cases", f"{name}.toml")
@@ -480,7 +480,7 @@ def main(argv=None):
     verdicts = []
 
     lines, dem_est = beta_section("## 1. The 1/N law: tau_r = alpha/N^beta + gamma (Eq. 5)\n\n"
-                                  "### 1a. DEM (1D sets of issue #2)", dem_res, dem_lab,
+                                  "### 1a. DEM (1D sets)", dem_res, dem_lab,
                                   args.bootstrap, args.out, "beta_dem.png", "DEM")
     md += lines
     blocks = [("DEM", dem_est, dem)]

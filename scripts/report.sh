@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The bridge's verdict report (issue #5, docs/bridge.md "The verdict report"):
+# The bridge's verdict report (docs/bridge.md, "The verdict report"):
 #   bash scripts/report.sh OUTDIR [report.py options, e.g. --runs-dir runs --run missing]
 # The theory and the Eq. 5 fits come from the tapdecay binary (build/src/cli/tapdecay, or $TAPDECAY).
 set -euo pipefail

@@ -1,4 +1,4 @@
-// Regression tests for run and sweep bugs found and fixed in issue #2 (each comment says which).
+// Regression tests for run and sweep bugs (each comment says which).
 #include <gtest/gtest.h>
 
 #include <filesystem>

@@ -35,7 +35,8 @@ TEST(BsrEngine, RunsThroughTheCaseAndWritesARunFile) {
   EXPECT_EQ(back.cvode_steps, r.cvode_steps);
   EXPECT_FALSE(std::filesystem::exists(file.string() + ".part"));
 
-  // One ball: the DEM's tau_r within its discretisation error (N > 2 is chaotic, see issue #2).
+  // One ball: the DEM's tau_r within its discretisation error (N > 2 is chaotic, docs/cases.md
+  // "Sweeps").
   const RunRecord d = run_case(core::Case::from_string("", "dem", base), {});
   EXPECT_NEAR(r.tau_r / d.tau_r, 1.0, 2e-3);
   std::filesystem::remove_all(dir);

@@ -1,10 +1,10 @@
-// Stability stress suite of the continuum solver (issue #3, deliverable 8): the Lagrangian
-// mass-coordinate column through bsr::run_bsr (relaxation, tap, E(t), tau_r) at the edges of the
-// parameter space: restitution from 0.3 to 1 (1 with a max_time, where E must be conserved),
-// A/d = 10, t_c down to 1e-6 s, 1 and 8 nodes per particle, long runs. In every run: no NaN in the
-// result or along E(t), the total mass of the nodes equals N m to 1e-12 relative, the nodes are
-// ordered, and a run that cannot proceed throws a SolverError whose message names CVODE's flag
-// and the time. The numbers each test measured are printed (and recorded as gtest properties).
+// Stability stress suite of the continuum solver (docs/performance.md, "Stress suite"): the
+// Lagrangian mass-coordinate column through bsr::run_bsr (relaxation, tap, E(t), tau_r) at the
+// edges of the parameter space: restitution from 0.3 to 1 (1 with a max_time, where E must be
+// conserved), A/d = 10, t_c down to 1e-6 s, 1 and 8 nodes per particle, long runs. In every run: no
+// NaN in the result or along E(t), the total mass of the nodes equals N m to 1e-12 relative, the
+// nodes are ordered, and a run that cannot proceed throws a SolverError whose message names CVODE's
+// flag and the time. The numbers each test measured are printed (and recorded as gtest properties).
 //
 // Cases left out because they fail (docs/performance.md, "Continuum (BSR) solver"):
 // - density_aware with 1 node per particle (node mass m > max_node_mass() = 0.8 m): never comes to
@@ -278,7 +278,7 @@ TEST(BsrStress, LongRun) {
 // Regression: density_aware at 4 and 8 nodes per particle used to start with its lowest nodes
 // inside the base's reach (d/2) while the column's ends are pressureless: two nodes crossed within
 // microseconds of the relaxation and CVODE gave up. Starting at the equilibrium spacing above the
-// base's contact distance, the runs complete and the relaxed column is N d within 5 % (issue #3).
+// base's contact distance, the runs complete and the relaxed column is N d within 5 %.
 TEST(BsrStress, DensityAwareStartsAtAnyResolution) {
   for (int nodes : {2, 4, 8}) {
     Case c;

@@ -1,4 +1,4 @@
-// Regression tests for case-loader bugs found and fixed in issue #2 (each comment says which).
+// Regression tests for case-loader bugs (each comment says which).
 #include <gtest/gtest.h>
 
 #include <string>

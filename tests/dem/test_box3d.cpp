@@ -44,7 +44,8 @@ Stats ensemble(const std::vector<std::string>& sets, int members) {
 
 TEST(Box3D, OneColumnBoxReproducesThe1DEngine) {
   // A box of L1 = L2 = d with frictionless elastic side walls holds one column: the same physics
-  // as column1d. tau_r of several particles is chaotic (issue #2), so ensemble means are compared.
+  // as column1d. tau_r of several particles is chaotic (docs/cases.md, "Sweeps"), so ensemble means
+  // are compared.
   for (int n : {1, 5}) {
     const std::vector<std::string> base{"scene.n_particles=" + std::to_string(n),
                                         "contact.restitution=0.9", "contact.contact_time=1e-4",

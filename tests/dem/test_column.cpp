@@ -197,9 +197,10 @@ TEST(Column, SkippingReproducesPlainSteppingToRoundOff) {
 }
 
 TEST(Column, SkippingMatchesPlainSteppingInEnsembleMeanForSeveralBalls) {
-  // tau_r of N > 2 is chaotic (issue #2): compare means of 6-member ensembles with their spread.
-  // N = 1 too: a round-off change can move a contact's first step across the grid, which changes
-  // that contact's step count and restitution (test_contact.cpp), so single runs differ by ~1e-4.
+  // tau_r of N > 2 is chaotic (docs/cases.md, "Sweeps"): compare means of 6-member ensembles with
+  // their spread. N = 1 too: a round-off change can move a contact's first step across the grid,
+  // which changes that contact's step count and restitution (test_contact.cpp), so single runs
+  // differ by ~1e-4.
   for (int n : {1, 3, 10}) {
     const std::vector<std::string> base = {"scene.n_particles=" + std::to_string(n),
                                            "contact.restitution=0.9", "tap.amplitude_over_d=0.5"};

@@ -16,8 +16,8 @@
 //   every collision it takes part in is elastic; E stays at ~2.5e-2 E0). The DEM's tau_r moves by
 //   <= 1.5 % per decade of t_c (1e-4 .. 1e-6 s), so this is a limit of the hard-sphere + TC model,
 //   not a DEM error. So the ED checks the DEM's decay only down to the levels reached through
-//   binary collisions; a strict comparison of tau_r itself (run in issue #2, numbers in
-//   docs/model.md) fails for that reason and is not kept as a test.
+//   binary collisions; a strict comparison of tau_r itself (numbers in docs/model.md) fails for
+//   that reason and is not kept as a test.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -10,16 +10,16 @@ function(postprocess_test name module)
 endfunction()
 
 postprocess_test(unittest test_postprocess)
-# The bridge's space-time plot (issue #5).
+# The bridge's space-time plot (docs/bridge.md).
 postprocess_test(plot_cg test_plot_cg)
-# The engines' comparison metrics and the kernel calibration (issue #5 items 5, 6).
+# The engines' comparison metrics and the kernel calibration (docs/bridge.md, "Comparing the engines", "Kernel calibration").
 postprocess_test(compare test_compare)
-# The verdict report (issue #5 item 7).
+# The verdict report (docs/bridge.md, "The verdict report").
 postprocess_test(report test_report)
-# Fig. 6: the collapse-quality metric and the per-L Eq. 5 fits (issue #4 item 6).
+# Fig. 6: the collapse-quality metric and the per-L Eq. 5 fits.
 postprocess_test(fig6 test_fig6)
 # Figs. 7-8: f(mu), the fit of k1 and k2 recovered from synthetic data, the collapse metrics, and
-# the script on a synthetic friction sweep (issue #4 item 6).
+# the script on a synthetic friction sweep.
 postprocess_test(fig7 test_fig7)
 # The bridge to the C++ theory and fit (postprocess/tdtheory.py).
 postprocess_test(tdtheory test_tdtheory)

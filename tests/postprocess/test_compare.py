@@ -1,5 +1,5 @@
 """Tests of postprocess/compare.py (the engines' comparison metrics) and postprocess/calibrate.py
-(the one-parameter kernel calibration) on synthetic data with known answers (issue #5 items 5, 6).
+(the one-parameter kernel calibration) on synthetic data with known answers (docs/bridge.md).
 
 Run from this folder:  /usr/bin/python3 -m unittest -v test_compare
 (ctest runs it as postprocess.compare).

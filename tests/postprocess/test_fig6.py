@@ -1,4 +1,4 @@
-"""Tests of postprocess/plot_fig6.py (issue #4 item 6, Fig. 6): the collapse-quality metric and the
+"""Tests of postprocess/plot_fig6.py (Fig. 6): the collapse-quality metric and the
 Eq. 5 fit in N_L on synthetic data with known answers, and the whole script on synthetic box3d
 sweeps (two sizes on one master curve, one shifted off it; one artefact run to be left out).
 

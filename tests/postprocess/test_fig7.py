@@ -1,4 +1,4 @@
-"""Tests of postprocess/plot_fig7.py (issue #4 item 6, Figs. 7-8): f(mu), the fit of k1 and k2 on
+"""Tests of postprocess/plot_fig7.py (Figs. 7-8): f(mu), the fit of k1 and k2 on
 synthetic data generated from known k1, k2 (the fit recovers them), the collapse metrics, and the
 whole script on a synthetic box3d sweep in contact.friction x scene.n_particles (one artefact run
 to be left out).

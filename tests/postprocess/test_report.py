@@ -1,4 +1,4 @@
-"""Tests of postprocess/report.py (issue #5 item 7): the verdict rule, the eps^D fit and the
+"""Tests of postprocess/report.py (docs/bridge.md, "The verdict report"): the verdict rule, the eps^D fit and the
 ensemble bootstrap on synthetic data with known answers, and the whole report on the synthetic
 sweeps of synthetic.py (no 2D/3D data: the eps^D section must say "not available").
 

@@ -1,8 +1,8 @@
-// The tap protocol for the continuum column, identical to the DEM's (DESIGN.md section 2): a
-// relaxed column of N particle lengths on the base, the tap, E(t) relative to the relaxed state
-// including the kernel's and the base's potential energy, E0 = 1/2 M v_peak^2, tau_r, E_max, and
-// the energy budget of Eq. 17 (Lagrangian): the power of the non-conservative forces integrated
-// by Gauss-Legendre over each CVODE step on the step's interpolant, against E(t) - E(0).
+// The tap protocol for the continuum column, identical to the DEM's (docs/model.md, "Protocol and
+// definitions"): a relaxed column of N particle lengths on the base, the tap, E(t) relative to the
+// relaxed state including the kernel's and the base's potential energy, E0 = 1/2 M v_peak^2, tau_r,
+// E_max, and the energy budget of Eq. 17 (Lagrangian): the power of the non-conservative forces
+// integrated by Gauss-Legendre over each CVODE step on the step's interpolant, against E(t) - E(0).
 #pragma once
 
 #include <cstdint>

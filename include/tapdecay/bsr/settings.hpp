@@ -47,9 +47,8 @@ struct BsrSettings {
   // tap (grid-scale spray from the base, docs/bsr.md) before the run stops; it is reported.
   double max_mass_lost = 1e-6;
   RestReference rest_reference = RestReference::automatic;
-  // Monitor Eq. 17 (Lagrangian): three power evaluations per CVODE step. Measured on the shared
-  // 2-core machine (density_aware, N = 20, 2 nodes, bdf_band 1e-4; 6 runs each): 0.53-0.86 s with
-  // it, 0.49-0.74 s without.
+  // Monitor Eq. 17 (Lagrangian): three power evaluations per CVODE step, ~10 % of a run's time
+  // (docs/bsr.md, "Energy budget (Eq. 17)").
   bool energy_budget = true;
   // Eulerian, wall-kernel base: the grid follows the column's free fall during flights
   // (docs/bsr.md, "The Eulerian grid in flight"); false: it moves with the base throughout.

@@ -1,5 +1,5 @@
-// Physics shared by every engine (DESIGN.md section 2): particle mass, reduced mass and the linear
-// spring-dashpot normal contact of Eq. 1, 3, 4.
+// Physics shared by every engine (docs/model.md, "Contact law"): particle mass, reduced mass and
+// the linear spring-dashpot normal contact of Eq. 1, 3, 4.
 #pragma once
 
 #include <cmath>
