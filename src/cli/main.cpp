@@ -186,7 +186,7 @@ int cmd_schema(bool markdown) {
   return kExitOk;
 }
 
-// --- bridge (issue #5): `tapdecay cg`
+// --- bridge (docs/bridge.md): `tapdecay cg`
 int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::string>& sets,
            const bridge::ContinuumStart* continuum) {
   if (out.empty()) {
@@ -216,6 +216,144 @@ int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::
 }
 // --- end bridge
 
+int cmd_check(const std::string& file, const std::vector<std::string>& sets) {
+  const auto c = load(file, sets);
+  for (const auto& w : app::validate_case(c.without_sweep()))
+    std::fprintf(stderr, "warning: %s\n", w.c_str());
+  std::printf("%s", c.to_toml().c_str());
+  return kExitOk;
+}
+
+// Every option's value; CLI11 writes into these while parsing.
+struct Options {
+  std::string file, n_list = "1:20";
+  std::vector<std::string> sets;
+  int jobs = 0;
+  bool force = false, quiet = false, markdown = false;
+  double launch_factor = 0.0, packing_fraction = 0.0;
+  bool theory_json = false, theory_eval = false, absolute_sigma = false;
+  std::string fit_table;
+  std::string cg_out;
+  bridge::ContinuumStart cont;
+  std::string cont_rec = "first_order";
+  CLI::Option* cont_opt = nullptr;
+};
+
+struct Subcommands {
+  CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
+};
+
+void add_set_option(CLI::App* sub, Options& o) {
+  sub->add_option("--set", o.sets, "Override a case key: key=value (repeatable)");
+}
+
+// A subcommand of one required case file and its --set overrides.
+CLI::App* add_case_subcommand(CLI::App& app, Options& o, const std::string& name,
+                              const std::string& description) {
+  auto* sub = app.add_subcommand(name, description);
+  sub->add_option("case", o.file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
+  add_set_option(sub, o);
+  return sub;
+}
+
+CLI::App* add_run(CLI::App& app, Options& o) {
+  auto* run = add_case_subcommand(app, o, "run",
+                                  "Run one case: relax, tap, measure tau_r; write an HDF5 file");
+  run->add_flag("-q,--quiet", o.quiet, "No progress bar");
+  return run;
+}
+
+CLI::App* add_sweep(CLI::App& app, Options& o) {
+  auto* sweep = add_case_subcommand(app, o, "sweep",
+                                    "Run every point of the case's [sweep.vary] in parallel");
+  sweep->add_option("-j,--jobs", o.jobs, "Parallel runs (default: sweep.jobs, else all cores)")
+      ->check(CLI::NonNegativeNumber);
+  sweep->add_flag("--force", o.force, "Rerun points already done");
+  sweep->add_flag("-q,--quiet", o.quiet, "No line per finished run");
+  return sweep;
+}
+
+CLI::App* add_theory(CLI::App& app, Options& o) {
+  auto* th = app.add_subcommand(
+      "theory",
+      "Print the paper's predictions (Eq. 5-15) for a case, v_peak from its tap.waveform; --json "
+      "adds Eq. 22, 26 and f(mu) (docs/model.md)");
+  th->add_option("case", o.file, "Case file (TOML); defaults if absent")->check(CLI::ExistingFile);
+  add_set_option(th, o);
+  th->add_option("--n", o.n_list, "Particle numbers: a list 1,2,5 or a range 1:20");
+  th->add_option(
+        "--launch", o.launch_factor,
+        "Launch speed in units of v_peak for the launch-corrected column (default 1 + eps)")
+      ->check(CLI::PositiveNumber);
+  th->add_flag("--json", o.theory_json,
+               "As one JSON object: v_peak, gamma, n_r, alpha (self-consistent, printed, launch), "
+               "tau_r per N, f(mu), Eq. 26/22 (docs/model.md)");
+  th->add_option("--packing-fraction", o.packing_fraction,
+                 "<eta> of Eq. 26 for the --json walls entry (default: left out)")
+      ->check(CLI::PositiveNumber);
+  th->add_flag("--eval", o.theory_eval,
+               "Evaluate formulas line by line from stdin: NAME ARG... -> one number a line "
+               "(for postprocess/; names in src/theory/commands.hpp)");
+  return th;
+}
+
+CLI::App* add_fit(CLI::App& app, Options& o) {
+  auto* fit = app.add_subcommand(
+      "fit", "Fit Eq. 5, tau = alpha/N^beta + gamma, to the sets of a CSV table; prints JSON");
+  fit->add_option("table", o.fit_table, "CSV with columns n, tau[, sigma][, set]; - for stdin")
+      ->required();
+  fit->add_flag("--absolute-sigma", o.absolute_sigma,
+                "sigma are absolute errors (default: relative weights, errors scaled by chi2/dof)");
+  return fit;
+}
+
+CLI::App* add_schema(CLI::App& app, Options& o) {
+  auto* schema =
+      app.add_subcommand("schema", "List every case key with its type, default and range");
+  schema->add_flag("--markdown", o.markdown, "As a Markdown table (docs/cases.md)");
+  return schema;
+}
+
+// --- bridge (docs/bridge.md)
+CLI::App* add_cg(CLI::App& app, Options& o) {
+  auto* cg = app.add_subcommand(
+      "cg", "Coarse-grain the trajectories of a DEM run file into fields (docs/bridge.md)");
+  cg->add_option("runfile", o.file, "Run file (HDF5) with /trajectories")->required();
+  cg->add_option("-o,--output", o.cg_out, "Output file (default: RUNFILE with .cg.h5)");
+  cg->add_option("--set", o.sets,
+                 "Override a case key of the run, e.g. coarse_grain.width_over_d=1 (repeatable)");
+  o.cont_opt = cg->add_option("--continuum", o.cont.kernel,
+                              "Also start the continuum (this BSR kernel, Eulerian grid on the "
+                              "CG cells) from a snapshot and compare it with the DEM");
+  cg->add_option("--from", o.cont.start_time, "Continuum start: the first snapshot at or after (s)")
+      ->needs(o.cont_opt);
+  cg->add_option("--until", o.cont.end_time, "Continuum end: the last snapshot at or before (s)")
+      ->needs(o.cont_opt);
+  cg->add_option("--reconstruction", o.cont_rec, "first_order or muscl")
+      ->check(CLI::IsMember(bsr::reconstruction_names()))
+      ->needs(o.cont_opt);
+  cg->add_option("--rtol", o.cont.rtol, "CVODE relative tolerance")->needs(o.cont_opt);
+  return cg;
+}
+// --- end bridge
+
+// Runs the parsed subcommand; throws what the commands throw.
+int dispatch(const Subcommands& sub, Options& o) {
+  if (*sub.run) return cmd_run(o.file, o.sets, o.quiet);
+  if (*sub.sweep) return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet);
+  if (*sub.theory)
+    return cmd_theory(o.file, o.sets, o.n_list, o.launch_factor, o.packing_fraction, o.theory_json,
+                      o.theory_eval);
+  if (*sub.fit) return cmd_fit(o.fit_table, o.absolute_sigma);
+  if (*sub.check) return cmd_check(o.file, o.sets);
+  if (*sub.schema) return cmd_schema(o.markdown);
+  if (*sub.cg) {
+    if (*o.cont_opt) o.cont.reconstruction = bsr::parse_reconstruction(o.cont_rec);
+    return cmd_cg(o.file, o.cg_out, o.sets, *o.cont_opt ? &o.cont : nullptr);
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -224,87 +362,15 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(tapdecay::kVersion));
   app.require_subcommand(1);
 
-  std::string file, n_list = "1:20";
-  std::vector<std::string> sets;
-  int jobs = 0;
-  bool force = false, quiet = false, markdown = false;
-  double launch_factor = 0.0;
-
-  auto* run =
-      app.add_subcommand("run", "Run one case: relax, tap, measure tau_r; write an HDF5 file");
-  run->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
-  run->add_option("--set", sets, "Override a case key: key=value (repeatable)");
-  run->add_flag("-q,--quiet", quiet, "No progress bar");
-
-  auto* sweep =
-      app.add_subcommand("sweep", "Run every point of the case's [sweep.vary] in parallel");
-  sweep->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
-  sweep->add_option("--set", sets, "Override a case key: key=value (repeatable)");
-  sweep->add_option("-j,--jobs", jobs, "Parallel runs (default: sweep.jobs, else all cores)")
-      ->check(CLI::NonNegativeNumber);
-  sweep->add_flag("--force", force, "Rerun points already done");
-  sweep->add_flag("-q,--quiet", quiet, "No line per finished run");
-
-  double packing_fraction = 0.0;
-  bool theory_json = false, theory_eval = false, absolute_sigma = false;
-  std::string fit_table;
-  auto* th = app.add_subcommand(
-      "theory",
-      "Print the paper's predictions (Eq. 5-15) for a case, v_peak from its tap.waveform; --json "
-      "adds Eq. 22, 26 and f(mu) (docs/model.md)");
-  th->add_option("case", file, "Case file (TOML); defaults if absent")->check(CLI::ExistingFile);
-  th->add_option("--set", sets, "Override a case key: key=value (repeatable)");
-  th->add_option("--n", n_list, "Particle numbers: a list 1,2,5 or a range 1:20");
-  th->add_option(
-        "--launch", launch_factor,
-        "Launch speed in units of v_peak for the launch-corrected column (default 1 + eps)")
-      ->check(CLI::PositiveNumber);
-  th->add_flag("--json", theory_json,
-               "As one JSON object: v_peak, gamma, n_r, alpha (self-consistent, printed, launch), "
-               "tau_r per N, f(mu), Eq. 26/22 (docs/model.md)");
-  th->add_option("--packing-fraction", packing_fraction,
-                 "<eta> of Eq. 26 for the --json walls entry (default: left out)")
-      ->check(CLI::PositiveNumber);
-  th->add_flag("--eval", theory_eval,
-               "Evaluate formulas line by line from stdin: NAME ARG... -> one number a line "
-               "(for postprocess/; names in src/theory/commands.hpp)");
-  auto* fit = app.add_subcommand(
-      "fit", "Fit Eq. 5, tau = alpha/N^beta + gamma, to the sets of a CSV table; prints JSON");
-  fit->add_option("table", fit_table, "CSV with columns n, tau[, sigma][, set]; - for stdin")
-      ->required();
-  fit->add_flag("--absolute-sigma", absolute_sigma,
-                "sigma are absolute errors (default: relative weights, errors scaled by chi2/dof)");
-
-  auto* check = app.add_subcommand("check", "Validate a case and print it fully resolved");
-  check->add_option("case", file, "Case file (TOML)")->required()->check(CLI::ExistingFile);
-  check->add_option("--set", sets, "Override a case key: key=value (repeatable)");
-
-  auto* schema =
-      app.add_subcommand("schema", "List every case key with its type, default and range");
-  schema->add_flag("--markdown", markdown, "As a Markdown table (docs/cases.md)");
-
-  // --- bridge (issue #5)
-  std::string cg_out;
-  auto* cg = app.add_subcommand(
-      "cg", "Coarse-grain the trajectories of a DEM run file into fields (docs/bridge.md)");
-  cg->add_option("runfile", file, "Run file (HDF5) with /trajectories")->required();
-  cg->add_option("-o,--output", cg_out, "Output file (default: RUNFILE with .cg.h5)");
-  cg->add_option("--set", sets,
-                 "Override a case key of the run, e.g. coarse_grain.width_over_d=1 (repeatable)");
-  bridge::ContinuumStart cont;
-  std::string cont_rec = "first_order";
-  auto* cont_opt = cg->add_option("--continuum", cont.kernel,
-                                  "Also start the continuum (this BSR kernel, Eulerian grid on the "
-                                  "CG cells) from a snapshot and compare it with the DEM");
-  cg->add_option("--from", cont.start_time, "Continuum start: the first snapshot at or after (s)")
-      ->needs(cont_opt);
-  cg->add_option("--until", cont.end_time, "Continuum end: the last snapshot at or before (s)")
-      ->needs(cont_opt);
-  cg->add_option("--reconstruction", cont_rec, "first_order or muscl")
-      ->check(CLI::IsMember(bsr::reconstruction_names()))
-      ->needs(cont_opt);
-  cg->add_option("--rtol", cont.rtol, "CVODE relative tolerance")->needs(cont_opt);
-  // --- end bridge
+  Options o;
+  Subcommands sub{};
+  sub.run = add_run(app, o);
+  sub.sweep = add_sweep(app, o);
+  sub.theory = add_theory(app, o);
+  sub.fit = add_fit(app, o);
+  sub.check = add_case_subcommand(app, o, "check", "Validate a case and print it fully resolved");
+  sub.schema = add_schema(app, o);
+  sub.cg = add_cg(app, o);
 
   try {
     app.parse(argc, argv);
@@ -313,24 +379,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : tapdecay::kExitBadInput;
   }
   try {
-    if (*run) return cmd_run(file, sets, quiet);
-    if (*sweep) return cmd_sweep(file, sets, jobs, force, quiet);
-    if (*th)
-      return cmd_theory(file, sets, n_list, launch_factor, packing_fraction, theory_json,
-                        theory_eval);
-    if (*fit) return cmd_fit(fit_table, absolute_sigma);
-    if (*check) {
-      const auto c = load(file, sets);
-      for (const auto& w : tapdecay::app::validate_case(c.without_sweep()))
-        std::fprintf(stderr, "warning: %s\n", w.c_str());
-      std::printf("%s", c.to_toml().c_str());
-      return tapdecay::kExitOk;
-    }
-    if (*schema) return cmd_schema(markdown);
-    if (*cg) {  // bridge (issue #5)
-      if (*cont_opt) cont.reconstruction = bsr::parse_reconstruction(cont_rec);
-      return cmd_cg(file, cg_out, sets, *cont_opt ? &cont : nullptr);
-    }
+    return dispatch(sub, o);
   } catch (const tapdecay::InputError& e) {
     for (const auto& p : e.problems()) std::fprintf(stderr, "error: %s\n", p.c_str());
     return tapdecay::kExitBadInput;
@@ -341,5 +390,4 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return tapdecay::kExitRuntime;
   }
-  return tapdecay::kExitOk;
 }

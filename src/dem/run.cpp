@@ -10,8 +10,17 @@
 
 namespace tapdecay::dem {
 
-DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built) {
-  DemParameters p{};
+namespace {
+
+// The normal law's constants of one contact type, from its own reduced mass (Eq. 3, 4 for the
+// linear spring-dashpot).
+NormalContact law_constants(const DemParameters& p, double m_ij, double eps) {
+  return with_contact_law(p.contact_law,
+                          [&]<class N>() { return N::constants(m_ij, eps, p.contact_time); });
+}
+
+// Particles, contact, tap and time step; the contact constants per contact type.
+void read_physics(const core::Case& c, DemParameters& p) {
   p.n_particles = static_cast<int>(c.integer("scene.n_particles"));
   p.diameter = c.real("particles.diameter");
   p.density = c.real("particles.density");
@@ -27,16 +36,12 @@ DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built
   p.dt = c.real("integrator.dt_over_tc") * p.contact_time;
   p.allow_unstable = c.boolean("integrator.allow_unstable");
 
-  // The normal law's constants per contact type, each from its own reduced mass (Eq. 3, 4 for the
-  // linear spring-dashpot).
-  auto constants = [&](double m_ij, double eps) {
-    return with_contact_law(p.contact_law,
-                            [&]<class N>() { return N::constants(m_ij, eps, p.contact_time); });
-  };
-  p.law.pair = constants(reduced_mass(p.mass, p.mass), p.restitution);
-  p.law.wall = constants(wall_reduced_mass(p.mass), p.wall_restitution);
+  p.law.pair = law_constants(p, reduced_mass(p.mass, p.mass), p.restitution);
+  p.law.wall = law_constants(p, wall_reduced_mass(p.mass), p.wall_restitution);
   p.law.clip_attractive = c.boolean("contact.clip_attractive");
+}
 
+void read_protocol(const core::Case& c, DemParameters& p) {
   Protocol& pr = p.protocol;
   pr.dt = p.dt;
   pr.start_at_equilibrium = c.string("protocol.initial") == "equilibrium";
@@ -48,48 +53,46 @@ DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built
   pr.sample_interval = c.real("output.sample_interval");
   pr.trajectories = c.boolean("output.trajectories");
   pr.max_overlap = c.real("integrator.max_overlap_fraction") * p.diameter;
+}
 
-  // Multi-column scenes (issue #4).
-  p.scene_type = c.string("scene.type");
-  if (p.scene_type != "column1d") {
-    BoxSpec& b = p.box;
-    b.n_particles = p.n_particles;
-    b.diameter = p.diameter;
-    b.mass = p.mass;
-    b.gravity = p.gravity;
-    b.law = p.law;
-    b.side = constants(wall_reduced_mass(p.mass), c.real("walls.restitution"));
-    b.width_x = c.real("scene.width_x_over_d") * p.diameter;
-    b.width_y = p.scene_type == "slot2d" ? p.diameter : c.real("scene.width_y_over_d") * p.diameter;
-    b.periodic = c.string("scene.lateral_boundary") == "periodic";
-    b.friction = c.real("contact.friction");
-    b.base_friction = c.real("contact.base_friction");
-    b.side_friction = c.real("walls.friction");
-    b.skin = c.real("neighbour.skin_over_d") * p.diameter;
-    b.sort_every = static_cast<int>(c.integer("neighbour.sort_every"));
-    const auto threads = c.integer("parallel.threads");
-    b.threads = threads > 0 ? static_cast<int>(threads) : omp_get_num_procs();
-    b.seed = static_cast<std::uint64_t>(c.integer("packing.seed"));
-    b.relax_damping = c.real("packing.relax_damping");
-    std::vector<std::string> problems;
-    if (b.periodic && p.scene_type == "slot2d")
-      problems.push_back(
-          "scene.lateral_boundary = \"periodic\" is not available for scene.type = \"slot2d\" "
-          "(the slot's faces at y = 0, d are walls); use box3d with periodic boundaries");
-    const double min_width = 3.0 * (1.0 + c.real("neighbour.skin_over_d"));
-    if (b.periodic && !(p.scene_type == "slot2d"))
-      for (const char* key : {"scene.width_x_over_d", "scene.width_y_over_d"})
-        if (c.real(key) < min_width)
-          problems.push_back(std::string(key) + " = " + std::to_string(c.real(key)) +
-                             " is too narrow for periodic boundaries: allowed [" +
-                             std::to_string(min_width) +
-                             ", 10000] (3 (1 + neighbour.skin_over_d))");
-    if (!problems.empty()) throw InputError(problems);
-  }
+// Multi-column scenes (slot2d, box3d: docs/model.md, "Slots and boxes"). Throws InputError.
+void read_box(const core::Case& c, DemParameters& p) {
+  BoxSpec& b = p.box;
+  b.n_particles = p.n_particles;
+  b.diameter = p.diameter;
+  b.mass = p.mass;
+  b.gravity = p.gravity;
+  b.law = p.law;
+  b.side = law_constants(p, wall_reduced_mass(p.mass), c.real("walls.restitution"));
+  b.width_x = c.real("scene.width_x_over_d") * p.diameter;
+  b.width_y = p.scene_type == "slot2d" ? p.diameter : c.real("scene.width_y_over_d") * p.diameter;
+  b.periodic = c.string("scene.lateral_boundary") == "periodic";
+  b.friction = c.real("contact.friction");
+  b.base_friction = c.real("contact.base_friction");
+  b.side_friction = c.real("walls.friction");
+  b.skin = c.real("neighbour.skin_over_d") * p.diameter;
+  b.sort_every = static_cast<int>(c.integer("neighbour.sort_every"));
+  const auto threads = c.integer("parallel.threads");
+  b.threads = threads > 0 ? static_cast<int>(threads) : omp_get_num_procs();
+  b.seed = static_cast<std::uint64_t>(c.integer("packing.seed"));
+  b.relax_damping = c.real("packing.relax_damping");
+  std::vector<std::string> problems;
+  if (b.periodic && p.scene_type == "slot2d")
+    problems.push_back(
+        "scene.lateral_boundary = \"periodic\" is not available for scene.type = \"slot2d\" "
+        "(the slot's faces at y = 0, d are walls); use box3d with periodic boundaries");
+  const double min_width = 3.0 * (1.0 + c.real("neighbour.skin_over_d"));
+  if (b.periodic && !(p.scene_type == "slot2d"))
+    for (const char* key : {"scene.width_x_over_d", "scene.width_y_over_d"})
+      if (c.real(key) < min_width)
+        problems.push_back(std::string(key) + " = " + std::to_string(c.real(key)) +
+                           " is too narrow for periodic boundaries: allowed [" +
+                           std::to_string(min_width) + ", 10000] (3 (1 + neighbour.skin_over_d))");
+  if (!problems.empty()) throw InputError(problems);
+}
 
-  AnyScene scene = make_scene(p);
-  const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, scene);
-  if (built) built->emplace(std::move(scene));
+// dt against velocity-Verlet's stability limit of the scene's stiffest contact. Throws InputError.
+void check_time_step(const core::Case& c, DemParameters& p, double limit) {
   if (p.dt > limit && !p.allow_unstable) {
     std::ostringstream msg;
     msg << "integrator.dt_over_tc = " << c.real("integrator.dt_over_tc") << " gives dt = " << p.dt
@@ -103,6 +106,21 @@ DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built
         "integrator.dt_over_tc > 0.1: a contact is resolved by fewer than 10 steps; the "
         "restitution "
         "is then off by percent and some collisions gain energy (docs/model.md)");
+}
+
+}  // namespace
+
+DemParameters dem_parameters(const core::Case& c, std::optional<AnyScene>* built) {
+  DemParameters p{};
+  read_physics(c, p);
+  read_protocol(c, p);
+  p.scene_type = c.string("scene.type");
+  if (p.scene_type != "column1d") read_box(c, p);
+
+  AnyScene scene = make_scene(p);
+  const double limit = std::visit([](const auto& s) { return s.stability_limit(); }, scene);
+  if (built) built->emplace(std::move(scene));
+  check_time_step(c, p, limit);
   return p;
 }
 

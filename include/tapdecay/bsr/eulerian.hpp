@@ -213,6 +213,17 @@ class EulerianColumn {
   void base_forces(const GridFrame& frame, std::span<const double> y) const;
   void velocities(std::span<const double> y) const;
   void smooth(std::span<const double> y) const;
+  // The steps of rhs(), in its order. admissible(): false (failure_ set) for a state rhs() refuses.
+  bool admissible(std::span<const double> y) const;
+  // force_: the kernel's force per unit mass, each pair once, then the mirror's images.
+  void pair_forces(std::span<const double> y) const;
+  void mirror_forces(std::span<const double> y) const;
+  // slope_rho_, slope_u_ (MUSCL), then mass_flux_ and mom_flux_ on every face.
+  void slopes(std::span<const double> y) const;
+  void fluxes(const GridFrame& frame, std::span<const double> y) const;
+  // The reconstructed state of cell k at its face above (side = 1) or below (side = -1).
+  void face_state(std::span<const double> y, std::size_t k, double side, double& rho,
+                  double& u) const;
 
   K kernel_;
   WallKernel wall_;

@@ -188,8 +188,7 @@ std::vector<double> EulerianColumn<K>::smoothed_density(std::span<const double> 
 }
 
 template <class K>
-int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
-                           std::span<double> ydot) const {
+bool EulerianColumn<K>::admissible(std::span<const double> y) const {
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k], q = y[2 * k + 1];
     const bool negative = grid_.refuse_negative_density && rho < -rho_vac_;
@@ -199,14 +198,16 @@ int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
           << " kg/m, q = " << q << " kg/s"
           << (negative ? " (rho below -rho_vac)" : " (not finite)");
       failure_ = why.str();
-      return 1;
+      return false;
     }
   }
-  velocities(y);
-  constexpr bool density = K::kind == KernelKind::density;
-  if constexpr (density) smooth(y);
+  return true;
+}
 
-  // Kernel force per unit mass, each pair once (Theta_lk = -Theta_kl).
+template <class K>
+void EulerianColumn<K>::pair_forces(std::span<const double> y) const {
+  constexpr bool density = K::kind == KernelKind::density;
+  // Each pair once (Theta_lk = -Theta_kl).
   std::fill(force_.begin(), force_.end(), 0.0);
   for (std::size_t k = 0; k < n_; ++k) {
     const double rk = y[2 * k];
@@ -226,63 +227,63 @@ int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
       force_[l] -= rk * dz_ * th;
     }
   }
+}
 
-  // The mirror base: cell k and the image of cell l (density rho_l, velocity -u_l, the same
-  // rho_bar) at distance (k + l + 1) dz; the reaction goes into the base.
-  const bool mirror = grid_.base == BaseTreatment::mirror;
-  if (mirror)
-    for (std::size_t k = 0; k <= reach_; ++k)
-      for (std::size_t l = 0; k + l + 1 <= reach_; ++l) {
-        const double weight = phi_[k] * phi_[l];
-        if (weight == 0.0) continue;
-        const double s = static_cast<double>(k + l + 1) * dz_;
-        double th;
-        if constexpr (density)
-          th = kernel_.theta(s, u_[k] + u_[l], rho_bar_[k], rho_bar_[l]);
-        else
-          th = kernel_.theta(s, u_[k] + u_[l], 0.0, 0.0);
-        force_[k] += y[2 * l] * dz_ * weight * th;
-      }
-
-  // Slopes (MUSCL): minmod of rho and of the vacuum-safe u (continuous in the state); 0 in the
-  // first and last cell.
-  const bool muscl = grid_.reconstruction == Reconstruction::muscl;
-  if (muscl) {
-    slope_rho_[0] = slope_rho_[n_ - 1] = slope_u_[0] = slope_u_[n_ - 1] = 0.0;
-    for (std::size_t k = 1; k + 1 < n_; ++k) {
-      const double rm = y[2 * (k - 1)], r0 = y[2 * k], rp = y[2 * (k + 1)];
-      slope_rho_[k] = eulerian_detail::minmod(r0 - rm, rp - r0);
-      slope_u_[k] = eulerian_detail::minmod(u_[k] - u_[k - 1], u_[k + 1] - u_[k]);
+// The mirror base: cell k and the image of cell l (density rho_l, velocity -u_l, the same
+// rho_bar) at distance (k + l + 1) dz; the reaction goes into the base.
+template <class K>
+void EulerianColumn<K>::mirror_forces(std::span<const double> y) const {
+  constexpr bool density = K::kind == KernelKind::density;
+  for (std::size_t k = 0; k <= reach_; ++k)
+    for (std::size_t l = 0; k + l + 1 <= reach_; ++l) {
+      const double weight = phi_[k] * phi_[l];
+      if (weight == 0.0) continue;
+      const double s = static_cast<double>(k + l + 1) * dz_;
+      double th;
+      if constexpr (density)
+        th = kernel_.theta(s, u_[k] + u_[l], rho_bar_[k], rho_bar_[l]);
+      else
+        th = kernel_.theta(s, u_[k] + u_[l], 0.0, 0.0);
+      force_[k] += y[2 * l] * dz_ * weight * th;
     }
+}
+
+// MUSCL: minmod of rho and of the vacuum-safe u (continuous in the state); 0 in the first and
+// last cell.
+template <class K>
+void EulerianColumn<K>::slopes(std::span<const double> y) const {
+  slope_rho_[0] = slope_rho_[n_ - 1] = slope_u_[0] = slope_u_[n_ - 1] = 0.0;
+  for (std::size_t k = 1; k + 1 < n_; ++k) {
+    const double rm = y[2 * (k - 1)], r0 = y[2 * k], rp = y[2 * (k + 1)];
+    slope_rho_[k] = eulerian_detail::minmod(r0 - rm, rp - r0);
+    slope_u_[k] = eulerian_detail::minmod(u_[k] - u_[k - 1], u_[k + 1] - u_[k]);
   }
-  auto left_state = [&](std::size_t k, double& rho, double& u) {  // at the face above cell k
-    rho = y[2 * k];
-    u = u_[k];
-    if (muscl) {
-      rho = std::max(rho + 0.5 * slope_rho_[k], 0.0);
-      u += 0.5 * slope_u_[k];
-    }
-  };
-  auto right_state = [&](std::size_t k, double& rho, double& u) {  // at the face below cell k
-    rho = y[2 * k];
-    u = u_[k];
-    if (muscl) {
-      rho = std::max(rho - 0.5 * slope_rho_[k], 0.0);
-      u -= 0.5 * slope_u_[k];
-    }
-  };
+}
 
-  // Faces: f between cells f - 1 and f; f = 0 the wall at z = 0, f = n the outflow at z = H.
+template <class K>
+void EulerianColumn<K>::face_state(std::span<const double> y, std::size_t k, double side,
+                                   double& rho, double& u) const {
+  rho = y[2 * k];
+  u = u_[k];
+  if (grid_.reconstruction == Reconstruction::muscl) {
+    rho = std::max(rho + side * 0.5 * slope_rho_[k], 0.0);
+    u += side * 0.5 * slope_u_[k];
+  }
+}
+
+// Faces: f between cells f - 1 and f; f = 0 the wall at z = 0, f = n the outflow at z = H.
+template <class K>
+void EulerianColumn<K>::fluxes(const GridFrame& frame, std::span<const double> y) const {
   mass_flux_[0] = mom_flux_[0] = 0.0;
-  if (mirror) {  // the face z = 0 between cell 0 and its image (rho_0, -u_0): M = 0
-    double rr, ur;
-    right_state(0, rr, ur);
+  if (grid_.base == BaseTreatment::mirror) {  // the face z = 0 between cell 0 and its image
+    double rr, ur;                            // (rho_0, -u_0): M = 0
+    face_state(y, 0, -1.0, rr, ur);
     mom_flux_[0] = rr * std::max(-ur, 0.0) * (-ur) + rr * std::min(ur, 0.0) * ur;
   }
   // The base's floor (wall-kernel base): no mass crosses the faces more than half a cell below
   // the base's contact distance h_c, so nothing enters the cells deep inside the support, where
   // any mass that the upwind flux carries in would take the spring's energy without the spring
-  // having done work on it (docs/bsr.md, "Eq. 17 on the Eulerian grid").
+  // having done work on it (docs/bsr.md, "Energy budget (Eq. 17)").
   const std::size_t floor = floor_face(frame);
   for (std::size_t f = 1; f < n_; ++f) {
     if (f <= floor) {
@@ -290,21 +291,32 @@ int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
       continue;
     }
     double rl, ul, rr, ur;
-    left_state(f - 1, rl, ul);
-    right_state(f, rr, ur);
+    face_state(y, f - 1, 1.0, rl, ul);
+    face_state(y, f, -1.0, rr, ur);
     const double ml = rl * std::max(ul, 0.0), mr = rr * std::min(ur, 0.0);
     mass_flux_[f] = ml + mr;
     mom_flux_[f] = ml * ul + mr * ur;
   }
-  {
-    double rl, ul;
-    left_state(n_ - 1, rl, ul);
-    const double ml = rl * std::max(ul, 0.0);
-    mass_flux_[n_] = ml;
-    mom_flux_[n_] = ml * ul;
-  }
+  double rl, ul;
+  face_state(y, n_ - 1, 1.0, rl, ul);
+  const double ml = rl * std::max(ul, 0.0);
+  mass_flux_[n_] = ml;
+  mom_flux_[n_] = ml * ul;
+}
 
+// Eq. 16 in conservation form (the header's equations), step by step.
+template <class K>
+int EulerianColumn<K>::rhs(const GridFrame& frame, std::span<const double> y,
+                           std::span<double> ydot) const {
+  if (!admissible(y)) return 1;
+  velocities(y);
+  if constexpr (K::kind == KernelKind::density) smooth(y);
+  pair_forces(y);
+  if (grid_.base == BaseTreatment::mirror) mirror_forces(y);
+  if (grid_.reconstruction == Reconstruction::muscl) slopes(y);
+  fluxes(frame, y);
   base_forces(frame, y);
+
   const double inv_dz = 1.0 / dz_;
   for (std::size_t k = 0; k < n_; ++k) {
     const double rho = y[2 * k];
