@@ -9,38 +9,36 @@
 
 namespace tapdecay::core {
 
-HalfSine::HalfSine(double frequency, double amplitude)
-    : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude) {}
-double HalfSine::end_time() const {
-  return std::numbers::pi / omega_;
+HarmonicTap::HarmonicTap(double frequency, double amplitude, double cycles)
+    : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude), cycles_(cycles) {}
+double HarmonicTap::end_time() const {
+  return cycles_ * 2.0 * std::numbers::pi / omega_;
 }
+
+HalfSine::HalfSine(double frequency, double amplitude) : HarmonicTap(frequency, amplitude, 0.5) {}
 double HalfSine::position(double t) const {
-  return (t < 0.0 || t > end_time()) ? 0.0 : amplitude_ * std::sin(omega_ * t);
+  return outside(t) ? 0.0 : amplitude_ * std::sin(omega_ * t);
 }
 double HalfSine::velocity(double t) const {
-  return (t < 0.0 || t > end_time()) ? 0.0 : amplitude_ * omega_ * std::cos(omega_ * t);
+  return outside(t) ? 0.0 : amplitude_ * omega_ * std::cos(omega_ * t);
 }
 double HalfSine::acceleration(double t) const {
-  return (t < 0.0 || t > end_time()) ? 0.0 : -amplitude_ * omega_ * omega_ * std::sin(omega_ * t);
+  return outside(t) ? 0.0 : -amplitude_ * omega_ * omega_ * std::sin(omega_ * t);
 }
 double HalfSine::peak_velocity() const {
   return amplitude_ * omega_;
 }
 
 RaisedCosine::RaisedCosine(double frequency, double amplitude)
-    : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude) {}
-double RaisedCosine::end_time() const {
-  return 2.0 * std::numbers::pi / omega_;
-}
+    : HarmonicTap(frequency, amplitude, 1.0) {}
 double RaisedCosine::position(double t) const {
-  return (t < 0.0 || t > end_time()) ? 0.0 : 0.5 * amplitude_ * (1.0 - std::cos(omega_ * t));
+  return outside(t) ? 0.0 : 0.5 * amplitude_ * (1.0 - std::cos(omega_ * t));
 }
 double RaisedCosine::velocity(double t) const {
-  return (t < 0.0 || t > end_time()) ? 0.0 : 0.5 * amplitude_ * omega_ * std::sin(omega_ * t);
+  return outside(t) ? 0.0 : 0.5 * amplitude_ * omega_ * std::sin(omega_ * t);
 }
 double RaisedCosine::acceleration(double t) const {
-  return (t < 0.0 || t > end_time()) ? 0.0
-                                     : 0.5 * amplitude_ * omega_ * omega_ * std::cos(omega_ * t);
+  return outside(t) ? 0.0 : 0.5 * amplitude_ * omega_ * omega_ * std::cos(omega_ * t);
 }
 double RaisedCosine::peak_velocity() const {
   return 0.5 * amplitude_ * omega_;

@@ -25,35 +25,39 @@ class Waveform {
   virtual double initial_bed_velocity() const { return 0.0; }
 };
 
+// A base motion of angular frequency omega = 2 pi f and amplitude A during `cycles` periods
+// (end_time() = cycles / f), at rest at z_b = 0 outside: what HalfSine and RaisedCosine share.
+class HarmonicTap : public Waveform {
+ public:
+  double end_time() const final;
+  double max_position() const final { return amplitude_; }
+
+ protected:
+  HarmonicTap(double frequency, double amplitude, double cycles);
+  bool outside(double t) const { return t < 0.0 || t > end_time(); }
+
+  double omega_, amplitude_, cycles_;
+};
+
 // z_b = A sin(2 pi f t) for 0 <= t <= 1/(2f), then 0: the base starts already moving at
 // v_peak = 2 pi f A, so a bed at rest is struck, not lifted (the paper's tap).
-class HalfSine final : public Waveform {
+class HalfSine final : public HarmonicTap {
  public:
   HalfSine(double frequency, double amplitude);
   double position(double t) const override;
   double velocity(double t) const override;
   double acceleration(double t) const override;
-  double end_time() const override;
   double peak_velocity() const override;
-  double max_position() const override { return amplitude_; }
-
- private:
-  double omega_, amplitude_;
 };
 
 // z_b = A (1 - cos(2 pi f t))/2 for 0 <= t <= 1/f: starts and ends at rest; v_peak = pi f A.
-class RaisedCosine final : public Waveform {
+class RaisedCosine final : public HarmonicTap {
  public:
   RaisedCosine(double frequency, double amplitude);
   double position(double t) const override;
   double velocity(double t) const override;
   double acceleration(double t) const override;
-  double end_time() const override;
   double peak_velocity() const override;
-  double max_position() const override { return amplitude_; }
-
- private:
-  double omega_, amplitude_;
 };
 
 // The base stays still; every particle starts with v_peak = 2 pi f A: the theory's assumption (Sec.

@@ -143,6 +143,12 @@ class BoxScene {
   using Load = box3d_detail::Load;
   struct Open;  // a contact open at the last list build (broad_phase.hpp)
 
+  // kick() and sums() in one loop: with do_kick the half kick precedes each particle's terms.
+  // Self is BoxScene or const BoxScene; partial holds the per-chunk sums.
+  template <bool do_kick, class Self>
+  static void kick_and_sum(Self& self, double half_dt, std::vector<double>& partial, double& sum_v2,
+                           double& sum_z, double& sum_v);
+
   // Broad phase (broad_phase.hpp).
   void build_list();
   std::vector<Open> open_contacts() const;

@@ -99,47 +99,46 @@ void BoxScene<Law>::kick_drift(double half_dt, double dt) {
 }
 
 template <class Law>
-void BoxScene<Law>::kick(double half_dt, double& sum_v2, double& sum_z, double& sum_v) {
-  const std::size_t n = x_.size();
-  partial_.assign(3 * box3d_detail::chunks(n), 0.0);
-  const double io = inertia_over_m_;
-  box3d_detail::for_chunks(spec_.threads, n, [&](std::size_t c, std::size_t b, std::size_t e) {
+template <bool do_kick, class Self>
+void BoxScene<Law>::kick_and_sum(Self& self, double half_dt, std::vector<double>& partial,
+                                 double& sum_v2, double& sum_z, double& sum_v) {
+  const std::size_t n = self.x_.size();
+  partial.assign(3 * box3d_detail::chunks(n), 0.0);
+  const double io = self.inertia_over_m_;
+  box3d_detail::for_chunks(self.spec_.threads, n, [&](std::size_t c, std::size_t b, std::size_t e) {
+    auto &vx = self.vx_, &vy = self.vy_, &vz = self.vz_;
     double s2 = 0.0, sz = 0.0, sv = 0.0;
     for (std::size_t i = b; i < e; ++i) {
-      vx_[i] += half_dt * ax_[i], vy_[i] += half_dt * ay_[i], vz_[i] += half_dt * az_[i];
-      s2 += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
+      if constexpr (do_kick)
+        vx[i] += half_dt * self.ax_[i], vy[i] += half_dt * self.ay_[i],
+            vz[i] += half_dt * self.az_[i];
+      s2 += vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
       if constexpr (has_friction) {
-        wx_[i] += half_dt * alx_[i], wy_[i] += half_dt * aly_[i], wz_[i] += half_dt * alz_[i];
-        s2 += io * (wx_[i] * wx_[i] + wy_[i] * wy_[i] + wz_[i] * wz_[i]);
+        auto &wx = self.wx_, &wy = self.wy_, &wz = self.wz_;
+        if constexpr (do_kick)
+          wx[i] += half_dt * self.alx_[i], wy[i] += half_dt * self.aly_[i],
+              wz[i] += half_dt * self.alz_[i];
+        s2 += io * (wx[i] * wx[i] + wy[i] * wy[i] + wz[i] * wz[i]);
       }
-      sz += z_[i];
-      sv += vz_[i];
+      sz += self.z_[i];
+      sv += vz[i];
     }
-    partial_[3 * c] = s2, partial_[3 * c + 1] = sz, partial_[3 * c + 2] = sv;
+    partial[3 * c] = s2, partial[3 * c + 1] = sz, partial[3 * c + 2] = sv;
   });
   sum_v2 = sum_z = sum_v = 0.0;
-  for (std::size_t c = 0; c < partial_.size(); c += 3)
-    sum_v2 += partial_[c], sum_z += partial_[c + 1], sum_v += partial_[c + 2];
+  for (std::size_t c = 0; c < partial.size(); c += 3)
+    sum_v2 += partial[c], sum_z += partial[c + 1], sum_v += partial[c + 2];
+}
+
+template <class Law>
+void BoxScene<Law>::kick(double half_dt, double& sum_v2, double& sum_z, double& sum_v) {
+  kick_and_sum<true>(*this, half_dt, partial_, sum_v2, sum_z, sum_v);
 }
 
 template <class Law>
 void BoxScene<Law>::sums(double& sum_v2, double& sum_z, double& sum_v) const {
-  const std::size_t n = x_.size();
-  std::vector<double> p(3 * box3d_detail::chunks(n), 0.0);
-  const double io = inertia_over_m_;
-  box3d_detail::for_chunks(spec_.threads, n, [&](std::size_t c, std::size_t b, std::size_t e) {
-    double s2 = 0.0, sz = 0.0, sv = 0.0;
-    for (std::size_t i = b; i < e; ++i) {
-      s2 += vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i];
-      if constexpr (has_friction) s2 += io * (wx_[i] * wx_[i] + wy_[i] * wy_[i] + wz_[i] * wz_[i]);
-      sz += z_[i];
-      sv += vz_[i];
-    }
-    p[3 * c] = s2, p[3 * c + 1] = sz, p[3 * c + 2] = sv;
-  });
-  sum_v2 = sum_z = sum_v = 0.0;
-  for (std::size_t c = 0; c < p.size(); c += 3)
-    sum_v2 += p[c], sum_z += p[c + 1], sum_v += p[c + 2];
+  std::vector<double> partial;
+  kick_and_sum<false>(*this, 0.0, partial, sum_v2, sum_z, sum_v);
 }
 
 template <class Law>
