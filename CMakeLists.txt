@@ -42,6 +42,8 @@ if(TAPDECAY_WERROR)
   target_compile_options(tapdecay_warnings INTERFACE -Werror)
 endif()
 if(TAPDECAY_SANITIZE)
+  # GCC 12 with ASan warns falsely (maybe-uninitialized) inside libstdc++'s <regex>.
+  target_compile_options(tapdecay_warnings INTERFACE -Wno-error=maybe-uninitialized)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
