@@ -28,13 +28,6 @@ double case_amplitude(const core::Case& c) {
          (1.0 + c.real("tap.amplitude_relative_shift"));
 }
 
-std::string utc_now() {
-  const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 // What a run's /series, /trajectories and /profiles hold (docs/output.md).
 struct SeriesLayout {
   int n = 0;                  // particles
@@ -237,25 +230,15 @@ RunRecord make_record(const core::Case& c, const core::TapResult& r) {
   return rec;
 }
 
+// A run file: its root attributes, then `body`, written atomically (io::write_atomically).
 template <class Body>
 void write_run_file(const std::filesystem::path& file, const core::Case& c, Body body) {
-  std::filesystem::create_directories(file.parent_path().empty() ? std::filesystem::path(".")
-                                                                 : file.parent_path());
-  const std::filesystem::path part = file.string() + ".part";
-  try {
-    {
-      io::File f(part, io::File::Mode::create);
-      f.attr("tapdecay_version", std::string(kVersion));
-      f.attr("case", c.without_sweep().to_toml());
-      f.attr("created_utc", utc_now());
-      body(f);
-    }
-    std::filesystem::rename(part, file);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(part, ec);
-    throw;
-  }
+  io::write_atomically(file, [&](io::File& f) {
+    f.attr("tapdecay_version", std::string(kVersion));
+    f.attr("case", c.without_sweep().to_toml());
+    f.attr("created_utc", io::utc_now());
+    body(f);
+  });
 }
 
 void write_outcome(io::File& f, const RunRecord& rec, const std::vector<double>& rest_z,

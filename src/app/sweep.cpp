@@ -474,10 +474,7 @@ void write_csv(const std::filesystem::path& folder, const SweepResult& res) {
 
 void write_results(const std::filesystem::path& folder, const core::Case& c,
                    const SweepResult& res) {
-  const auto file = folder / "results.h5";
-  const auto part = folder / "results.h5.part";
-  {
-    io::File f(part, io::File::Mode::create);
+  io::write_atomically(folder / "results.h5", [&](io::File& f) {
     f.attr("case", c.to_toml());
     std::string keys;
     for (const auto& k : res.keys) keys += (keys.empty() ? "" : ",") + k;
@@ -486,8 +483,7 @@ void write_results(const std::filesystem::path& folder, const core::Case& c,
     write_runs(f, res);
     write_points(f, res);
     if (!res.fits.sets.empty()) write_fits(f, res.fits);
-  }
-  std::filesystem::rename(part, file);
+  });
   write_csv(folder, res);
 }
 

@@ -82,13 +82,6 @@ bool take_snapshot(double t, double interval, double& next) {
   return true;
 }
 
-std::string utc_now() {
-  const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
-  return buf;
-}
-
 // Refuse grids whose fields would not fit in memory (a bed thrown high with fine cells).
 constexpr double kMaxValuesPerField = 2.5e7;
 
@@ -582,28 +575,17 @@ RunFileContext read_run_file(const std::filesystem::path& run,
   return ctx;
 }
 
-// Writes `out` atomically: out.part, renamed when complete; nothing is left on failure.
+// Writes `out` atomically (io::write_atomically).
 void write_cg_file(const std::filesystem::path& run, const std::filesystem::path& out,
                    const std::string& case_text, const CgFileResult& result) {
-  std::filesystem::create_directories(out.parent_path().empty() ? std::filesystem::path(".")
-                                                                : out.parent_path());
-  const std::filesystem::path part = out.string() + ".part";
-  try {
-    {
-      io::File f(part, io::File::Mode::create);
-      f.attr("tapdecay_version", std::string(kVersion));
-      f.attr("source", run.string());
-      f.attr("case", case_text);
-      f.attr("created_utc", utc_now());
-      write_coarse_grain(f, result.series);
-      if (result.continuum) write_continuum(f, *result.continuum);
-    }
-    std::filesystem::rename(part, out);
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(part, ec);
-    throw;
-  }
+  io::write_atomically(out, [&](io::File& f) {
+    f.attr("tapdecay_version", std::string(kVersion));
+    f.attr("source", run.string());
+    f.attr("case", case_text);
+    f.attr("created_utc", io::utc_now());
+    write_coarse_grain(f, result.series);
+    if (result.continuum) write_continuum(f, *result.continuum);
+  });
 }
 
 }  // namespace

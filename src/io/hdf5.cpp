@@ -1,5 +1,8 @@
 #include "tapdecay/io/hdf5.hpp"
 
+#include <chrono>
+#include <ctime>
+
 #include <stdexcept>
 
 namespace tapdecay::io {
@@ -283,5 +286,12 @@ void Appender<T>::flush() {
 
 template class Appender<double>;
 template class Appender<std::int32_t>;
+
+std::string utc_now() {
+  const auto t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
 
 }  // namespace tapdecay::io

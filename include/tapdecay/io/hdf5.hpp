@@ -78,6 +78,30 @@ class File : public Location {
   File(const std::filesystem::path& path, Mode mode);
 };
 
+// The current time as ISO 8601 UTC ("2026-12-16T20:00:00Z"), for a file's created_utc.
+std::string utc_now();
+
+// Writes an HDF5 file atomically: `body(File&)` fills FILE.part, which is renamed to FILE when
+// complete; on any failure nothing is left (the .part is removed) and the error goes on. Creates
+// FILE's folder.
+template <class Body>
+void write_atomically(const std::filesystem::path& file, Body body) {
+  std::filesystem::create_directories(file.parent_path().empty() ? std::filesystem::path(".")
+                                                                 : file.parent_path());
+  const std::filesystem::path part = file.string() + ".part";
+  try {
+    {
+      File f(part, File::Mode::create);
+      body(f);
+    }
+    std::filesystem::rename(part, file);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove(part, ec);
+    throw;
+  }
+}
+
 // A 1D dataset that grows by appending, written in chunks (the time series of a run).
 template <class T>
 class Appender {
