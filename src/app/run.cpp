@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <sstream>
 
@@ -14,6 +13,7 @@
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/core/tap.hpp"
+#include "tapdecay/io/files.hpp"
 #include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/io/table.hpp"
 #include "tapdecay/theory/theory.hpp"
@@ -236,6 +236,7 @@ void write_run_file(const std::filesystem::path& file, const core::Case& c, Body
   io::write_atomically(file, [&](io::File& f) {
     f.attr("tapdecay_version", std::string(kVersion));
     f.attr("case", c.without_sweep().to_toml());
+    f.attr("case_hash", case_hash(c));
     f.attr("created_utc", io::utc_now());
     body(f);
   });
@@ -414,9 +415,34 @@ std::string read_case_text(const std::filesystem::path& file) {
   return f.attr_string("case");
 }
 
+std::string case_hash(const core::Case& c) {
+  std::string text;
+  for (const auto& spec : core::schema()) {
+    if (spec.path == "output.directory" || spec.path == "output.name" ||
+        spec.path == "output.write_file")
+      continue;
+    text += std::string(spec.path) + " = " + core::format_value(c.value(spec.path)) + "\n";
+  }
+  return io::fnv1a64_hex(text);
+}
+
+std::string read_case_hash(const std::filesystem::path& file) {
+  std::string text;
+  {
+    io::File f(file, io::File::Mode::read);
+    if (f.has_attr("case_hash")) return f.attr_string("case_hash");
+    text = f.attr_string("case");
+  }
+  // A file of a version before case_hash: its case, read back with today's keys.
+  try {
+    return case_hash(core::Case::from_string(text, file.string()));
+  } catch (const InputError&) {
+    return {};  // keys this version does not know: not the same case
+  }
+}
+
 void write_summary_json(const std::filesystem::path& file, const RunRecord& r) {
-  std::ofstream out(file);
-  out << io::json_object(r, run_record_fields());
+  io::write_text_atomically(file, io::json_object(r, run_record_fields()));
 }
 
 std::string format_summary(const RunRecord& r) {

@@ -4,16 +4,18 @@
 #include <array>
 #include <atomic>
 #include <cmath>
-#include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include <fmt/format.h>
 
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/io/files.hpp"
 #include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/theory/fit.hpp"
 #include "tapdecay/theory/theory.hpp"
@@ -452,9 +454,9 @@ void write_fits(io::File& f, const SweepFits& fits) {
   g.attr("n_sets", static_cast<std::int64_t>(fits.sets.size()));
 }
 
-// results.csv (one line per point) and runs.csv (one per run).
+// results.csv (one line per point) and runs.csv (one per run), each written atomically.
 void write_csv(const std::filesystem::path& folder, const SweepResult& res) {
-  std::ofstream out(folder / "results.csv");
+  std::ostringstream out;
   out << "point,set";
   for (const auto& k : res.keys)
     if (k != kNKey) out << "," << k;
@@ -465,11 +467,13 @@ void write_csv(const std::filesystem::path& folder, const SweepResult& res) {
       if (res.keys[k] != kNKey) out << "," << csv_number(as_number(p.swept[k]));
     out << "," << io::csv_line(p, sweep_point_fields()) << "\n";
   }
-  std::ofstream runs(folder / "runs.csv");
+  io::write_text_atomically(folder / "results.csv", out.str());
+  std::ostringstream runs;
   runs << "point,member," << io::csv_header(run_record_fields()) << ",file\n";
   for (const auto& r : res.runs)
     runs << r.point << "," << r.member << "," << io::csv_line(r.record, run_record_fields()) << ","
          << r.file.string() << "\n";
+  io::write_text_atomically(folder / "runs.csv", runs.str());
 }
 
 void write_results(const std::filesystem::path& folder, const core::Case& c,
@@ -546,13 +550,14 @@ std::vector<PreparedRun> plan_runs(const core::Case& c, SweepResult& res) {
   return prepared;
 }
 
-// A run file of the same case is read back instead of running the point again (unless forced); a
-// failing run is recorded as failed, with its message, and does not stop the others.
+// A complete run file of the same case (its case_hash, wherever the folder now lives) is read back
+// instead of running the point again (unless forced); a failing run, its file's write included, is
+// recorded as failed, with its message, and does not stop the others.
 void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesystem::path& file,
                   bool force) {
   if (!force && std::filesystem::exists(file)) {
     try {
-      if (read_case_text(file) == run.c.to_toml()) {
+      if (read_case_hash(file) == case_hash(run.c)) {
         row.record = read_run_record(file);
         row.reused = true;
         return;
@@ -588,6 +593,23 @@ void report_run(const SweepResult& res, const SweepRunRow& row, std::size_t k, b
                  row.record.tau_r, row.reused ? " (done before)" : "");
 }
 
+// The sweep's folder, created and locked for this process (a second sweep into it refuses, or waits
+// with `wait`); the part files of writers that died in it are removed.
+std::unique_ptr<io::FolderLock> lock_folder(const std::filesystem::path& folder, bool wait) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) io::throw_write_error(folder, "cannot create the folder: " + ec.message());
+  auto lock = std::make_unique<io::FolderLock>(folder, wait, [&](long pid) {
+    std::fprintf(stderr, "waiting for process %ld, which is writing into %s\n", pid,
+                 folder.c_str());
+  });
+  std::filesystem::create_directories(folder / "runs", ec);
+  if (ec) io::throw_write_error(folder / "runs", "cannot create the folder: " + ec.message());
+  io::remove_stale_parts(folder);
+  io::remove_stale_parts(folder / "runs");
+  return lock;
+}
+
 }  // namespace
 
 SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
@@ -596,8 +618,8 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   SweepResult res;
   res.folder = sweep_folder(c);
   for (const auto& a : spec.axes) res.keys.push_back(a.key);
-  std::filesystem::create_directories(res.folder / "runs");
-  const std::vector<PreparedRun> prepared = plan_runs(c, res);
+  const std::vector<PreparedRun> prepared = plan_runs(c, res);  // bad input: nothing written
+  const std::unique_ptr<io::FolderLock> folder_lock = lock_folder(res.folder, options.wait);
 
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(spec.jobs);
   if (jobs <= 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -10,6 +10,7 @@
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +27,7 @@
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/tap.hpp"
+#include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/theory/commands.hpp"
 #include "tapdecay/theory/theory.hpp"
 #include "tapdecay/version.hpp"
@@ -66,14 +68,14 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
 }
 
 int cmd_sweep(const std::string& file, const std::vector<std::string>& sets, int jobs, bool force,
-              bool quiet) {
+              bool quiet, bool wait) {
   const core::Case c = load(file, sets);
   if (c.sweep().axes.empty())
     throw InputError({file + ": no [sweep.vary] section; nothing to sweep (see docs/cases.md)"});
   std::fprintf(stderr, "sweep %s: %zu points x %lld members -> %s\n", file.c_str(),
                c.sweep().point_count(), static_cast<long long>(c.sweep().ensemble),
                app::sweep_folder(c).c_str());
-  const app::SweepResult r = app::run_sweep(c, {jobs, quiet, force});
+  const app::SweepResult r = app::run_sweep(c, {jobs, quiet, force, wait});
   std::printf("%s", app::format_fits(r.fits).c_str());
   std::printf("%zu runs: %zu ran, %zu done before, %zu failed; wall time %.1f s\n", r.runs.size(),
               r.ran, r.reused, r.failed, r.wall_time_s);
@@ -238,7 +240,7 @@ struct Options {
   std::string file, n_list = "1:20";
   std::vector<std::string> sets;
   int jobs = 0;
-  bool force = false, quiet = false, markdown = false;
+  bool force = false, quiet = false, markdown = false, wait = false;
   double launch_factor = 0.0, packing_fraction = 0.0;
   bool theory_json = false, theory_eval = false, absolute_sigma = false;
   std::string fit_table;
@@ -281,6 +283,8 @@ CLI::App* add_sweep(CLI::App& app, Options& o) {
       ->check(CLI::NonNegativeNumber);
   sweep->add_flag("--force", o.force, "Rerun points already done");
   sweep->add_flag("-q,--quiet", o.quiet, "No line per finished run");
+  sweep->add_flag("--wait", o.wait,
+                  "If another sweep is writing into the folder, wait for it (default: refuse)");
   return sweep;
 }
 
@@ -356,7 +360,7 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 // Runs the parsed subcommand; throws what the commands throw.
 int dispatch(const Subcommands& sub, Options& o) {
   if (*sub.run) return cmd_run(o.file, o.sets, o.quiet);
-  if (*sub.sweep) return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet);
+  if (*sub.sweep) return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet, o.wait);
   if (*sub.theory)
     return cmd_theory(o.file, o.sets, o.n_list, o.launch_factor, o.packing_fraction, o.theory_json,
                       o.theory_eval);
@@ -373,6 +377,10 @@ int dispatch(const Subcommands& sub, Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A write past the file-size limit (ulimit -f) fails with EFBIG and becomes an error naming the
+  // file, instead of killing the process with SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
+  tapdecay::io::hdf5_setup();
   tapdecay::app::register_case_keys();
   CLI::App app{"tapdecay: energy decay in tapped granular media (DEM, theory, sweeps)"};
   app.set_version_flag("--version", std::string(tapdecay::kVersion));

@@ -10,8 +10,35 @@ namespace {
 
 using Lock = std::lock_guard<std::recursive_mutex>;
 
+// The reason HDF5 gives for the failure of the last call: the system's message where a read or
+// write of the file failed ("error message = 'No space left on device'"), else the innermost
+// description.
+herr_t note_error(unsigned, const H5E_error2_t* e, void* data) {
+  auto& found = *static_cast<std::pair<std::string, std::string>*>(data);
+  const std::string desc = e && e->desc ? e->desc : "";
+  const std::string tag = "error message = '";
+  const auto at = desc.find(tag);
+  if (at != std::string::npos && found.first.empty()) {
+    const auto from = at + tag.size();
+    found.first = desc.substr(from, desc.find('\'', from) - from);
+  }
+  if (found.second.empty()) found.second = desc;
+  return 0;
+}
+
+std::string error_reason() {
+  std::pair<std::string, std::string> found;  // the system's message, the innermost description
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, note_error, &found);
+  return found.first.empty() ? found.second : found.first;
+}
+
+[[noreturn]] void fail(const std::string& what) {
+  const std::string reason = error_reason();
+  throw Hdf5Error("HDF5: " + what + (reason.empty() ? "" : ": " + reason));
+}
+
 hid_t check(hid_t id, const std::string& what) {
-  if (id < 0) throw std::runtime_error("HDF5: " + what);
+  if (id < 0) fail(what);
   return id;
 }
 
@@ -92,10 +119,14 @@ std::recursive_mutex& hdf5_mutex() {
 }
 
 Handle::Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+// A dataset's close writes its cached data and may fail (a full disk); a destructor cannot throw,
+// so the reason waits here for File::close (each file is written by one thread).
+thread_local std::string failed_close;
+
 Handle::~Handle() {
   if (id_ >= 0 && close_) {
     Lock lock(hdf5_mutex());
-    close_(id_);
+    if (close_(id_) < 0 && failed_close.empty()) failed_close = error_reason();
   }
 }
 Handle::Handle(Handle&& o) noexcept : id_(o.id_), close_(o.close_) {
@@ -114,16 +145,50 @@ Handle& Handle::operator=(Handle&& o) noexcept {
   return *this;
 }
 
+void hdf5_setup() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    Lock lock(hdf5_mutex());
+    H5dont_atexit();
+  });
+  // HDF5 keeps its error settings per thread (sweeps write from several).
+  thread_local bool quiet = false;
+  if (!quiet) {
+    Lock lock(hdf5_mutex());
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    quiet = true;
+  }
+}
+
 File::File(const std::filesystem::path& path, Mode mode)
     : Location([&] {
+        hdf5_setup();
         Lock lock(hdf5_mutex());
-        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr noise
+        if (mode == Mode::create) failed_close.clear();
         hid_t id = mode == Mode::create
                        ? H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT)
                        : H5Fopen(path.c_str(), mode == Mode::read ? H5F_ACC_RDONLY : H5F_ACC_RDWR,
                                  H5P_DEFAULT);
         return Handle(check(id, "cannot open '" + path.string() + "'"), H5Fclose);
       }()) {}
+
+void File::close() {
+  Lock lock(hdf5_mutex());
+  if (id() < 0) return;
+  // A write that failed while a dataset was closed leaves that dataset open: the flush retries it
+  // and reports the reason.
+  std::string failed;
+  if (H5Fflush(id(), H5F_SCOPE_LOCAL) < 0) failed = "flush: " + error_reason();
+  constexpr unsigned kObjects = H5F_OBJ_DATASET | H5F_OBJ_GROUP | H5F_OBJ_DATATYPE | H5F_OBJ_ATTR;
+  if (failed.empty() && H5Fget_obj_count(id(), kObjects | H5F_OBJ_LOCAL) > 0) {
+    failed = failed_close.empty() ? "objects still open at close" : "close: ";
+    failed += failed_close;
+  }
+  failed_close.clear();
+  const hid_t file = handle().release();
+  if (H5Fclose(file) < 0 && failed.empty()) failed = "close: " + error_reason();
+  if (!failed.empty()) throw Hdf5Error("HDF5: " + failed);
+}
 
 Group Location::create_group(const std::string& name) {
   Lock lock(hdf5_mutex());

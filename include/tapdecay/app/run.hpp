@@ -57,6 +57,14 @@ std::string run_name(const core::Case& c);
 // Reads /summary of an existing run file; throws if the file is not a complete run file.
 RunRecord read_run_record(const std::filesystem::path& file);
 std::string read_case_text(const std::filesystem::path& file);
+// What decides a run's content, as a hash (16 hex digits): every key of the case (its sweep section
+// aside) but those that only place or name the file: output.directory, output.name and
+// output.write_file. A run file stores it as its root attribute case_hash (docs/output.md).
+std::string case_hash(const core::Case& c);
+// A run file's case_hash; for a file written before it was stored, the hash of its stored case read
+// with today's keys (empty if that case no longer loads). Throws if the file cannot be read.
+std::string read_case_hash(const std::filesystem::path& file);
+// Writes the JSON summary atomically; throws io::WriteError naming the file and the reason.
 
 void write_summary_json(const std::filesystem::path& file, const RunRecord& r);
 std::string format_summary(const RunRecord& r);  // a few lines for the terminal

@@ -20,6 +20,7 @@ struct SweepOptions {
   int jobs = 0;        // 0: the case's sweep.jobs, then all cores
   bool quiet = false;  // no line per run
   bool force = false;  // rerun points already done
+  bool wait = false;   // the folder is locked by another sweep: wait for it (else refuse)
 };
 
 struct SweepRunRow {

@@ -8,12 +8,28 @@
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "tapdecay/io/files.hpp"
 
 namespace tapdecay::io {
 
 std::recursive_mutex& hdf5_mutex();
+
+// Before HDF5's first use (each File calls it too): HDF5 registers no cleanup at exit(), which
+// would flush a file whose write failed once more and crash the process (docs/output.md), every
+// file being closed explicitly instead; and in each thread, HDF5's errors become exceptions, not
+// stderr noise.
+void hdf5_setup();
+
+// A failed HDF5 call: what failed, and the system's reason where HDF5 saw one ("HDF5: append:
+// File too large").
+class Hdf5Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class Handle {
  public:
@@ -25,6 +41,12 @@ class Handle {
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
   hid_t id() const { return id_; }
+  // Gives the id up without closing it (the caller closes it and checks the result).
+  hid_t release() {
+    const hid_t id = id_;
+    id_ = -1;
+    return id;
+  }
 
  private:
   hid_t id_ = -1;
@@ -63,6 +85,9 @@ class Location {
   std::vector<std::int64_t> read_integers(const std::string& name) const;
   std::vector<std::string> read_strings(const std::string& name) const;
 
+ protected:
+  Handle& handle() { return h_; }
+
  private:
   Handle h_;
 };
@@ -76,27 +101,37 @@ class File : public Location {
  public:
   enum class Mode { create, read, read_write };
   File(const std::filesystem::path& path, Mode mode);
+  // Flushes and closes the file, checking both: a write that failed in HDF5's cache (a full disk)
+  // shows here. Every group and dataset of the file must be closed before. Throws Hdf5Error.
+  void close();
 };
 
 // The current time as ISO 8601 UTC ("2026-12-16T20:00:00Z"), for a file's created_utc.
 std::string utc_now();
 
-// Writes an HDF5 file atomically: `body(File&)` fills FILE.part, which is renamed to FILE when
-// complete; on any failure nothing is left (the .part is removed) and the error goes on. Creates
-// FILE's folder.
+// Writes an HDF5 file atomically: `body(File&)` fills a part file of this process's own
+// (part_path), which is closed with its result checked, opened again read-only, synced and renamed
+// to FILE. On any failure nothing is left (the part file is removed): an HDF5 failure becomes a
+// WriteError naming FILE and the reason, other errors go on as they are. Creates FILE's folder.
 template <class Body>
 void write_atomically(const std::filesystem::path& file, Body body) {
-  std::filesystem::create_directories(file.parent_path().empty() ? std::filesystem::path(".")
-                                                                 : file.parent_path());
-  const std::filesystem::path part = file.string() + ".part";
+  std::error_code ec;
+  std::filesystem::create_directories(
+      file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path(), ec);
+  if (ec) throw_write_error(file, "cannot create its folder: " + ec.message());
+  const std::filesystem::path part = part_path(file);
   try {
     {
       File f(part, File::Mode::create);
       body(f);
+      f.close();
     }
-    std::filesystem::rename(part, file);
+    File(part, File::Mode::read).close();  // what a reader will open
+    commit_part(part, file);
+  } catch (const Hdf5Error& e) {
+    std::filesystem::remove(part, ec);
+    throw_write_error(file, e.what());
   } catch (...) {
-    std::error_code ec;
     std::filesystem::remove(part, ec);
     throw;
   }
