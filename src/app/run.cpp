@@ -407,6 +407,8 @@ RunRecord read_run_record(const std::filesystem::path& file) {
   io::read_attrs(s, r, run_record_fields());
   // Files written before end_time was recorded: the DEM's plain steps times dt.
   if (!s.has_attr("end_time")) r.end_time = static_cast<double>(r.steps_plain) * r.dt;
+  // Derived, not stored: as make_record has it, so that a reused run's row is a fresh run's.
+  r.e_max_over_e0 = r.e0 > 0 ? r.e_max / r.e0 : std::nan("");
   return r;
 }
 

@@ -89,6 +89,12 @@ std::size_t remove_stale_parts(const fs::path& folder) {
   return removed;
 }
 
+void create_folder_of(const fs::path& file) {
+  std::error_code ec;
+  fs::create_directories(folder_of(file), ec);
+  if (ec) throw_write_error(file, "cannot create its folder: " + ec.message());
+}
+
 void sync_file(const fs::path& file) {
   Descriptor d{::open(file.c_str(), O_RDONLY | O_CLOEXEC)};
   if (d.fd < 0) throw_write_error(file, "cannot open it to sync: " + os_reason(errno));
@@ -110,10 +116,9 @@ void commit_part(const fs::path& part, const fs::path& file) {
 }
 
 void write_text_atomically(const fs::path& file, std::string_view text) {
-  std::error_code ec;
-  fs::create_directories(folder_of(file), ec);
-  if (ec) throw_write_error(file, "cannot create its folder: " + ec.message());
+  create_folder_of(file);
   const fs::path part = part_path(file);
+  std::error_code ec;
   try {
     Descriptor d{::open(part.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644)};
     if (d.fd < 0) throw_write_error(file, os_reason(errno));
@@ -152,7 +157,8 @@ long lock_holder(const fs::path& folder) {
   const ssize_t n = ::read(d.fd, buf, sizeof buf - 1);
   if (n <= 0) return 0;
   const long pid = std::strtol(buf, nullptr, 10);
-  return pid > 0 ? pid : 0;
+  // A pid left by an earlier holder (the lock taken by a tool that writes none): not the holder.
+  return process_alive(pid) ? pid : 0;
 }
 
 FolderLock::FolderLock(const fs::path& folder, bool wait,

@@ -12,3 +12,8 @@ tapdecay_test(app_recipes_test SOURCES test_recipes.cpp LIBS tapdecay_app LABEL 
 add_test(NAME docs.generated COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regen-docs.sh --check)
 set_tests_properties(docs.generated PROPERTIES LABELS unit
   ENVIRONMENT "TAPDECAY=$<TARGET_FILE:tapdecay>")
+
+# The CLI's files on a full disk, with two processes at once, in a locked or moved sweep folder.
+tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_io LABEL unit TIMEOUT 120)
+target_compile_definitions(cli_files_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(cli_files_test tapdecay)

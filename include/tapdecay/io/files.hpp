@@ -36,6 +36,8 @@ bool process_alive(long pid);
 // how many were removed.
 std::size_t remove_stale_parts(const std::filesystem::path& folder);
 
+// Creates the folder `file` is to be written in; throws WriteError.
+void create_folder_of(const std::filesystem::path& file);
 // fsync of a file's data, and of a folder (so that a rename in it survives a crash).
 void sync_file(const std::filesystem::path& file);
 void sync_folder(const std::filesystem::path& folder);
@@ -76,7 +78,7 @@ class FolderBusy : public std::runtime_error {
   long holder_;
 };
 
-// The pid written in a folder's lock file (0 if none can be read).
+// The pid written in a folder's lock file, if that process is alive (else 0).
 long lock_holder(const std::filesystem::path& folder);
 
 }  // namespace tapdecay::io

@@ -115,11 +115,9 @@ std::string utc_now();
 // WriteError naming FILE and the reason, other errors go on as they are. Creates FILE's folder.
 template <class Body>
 void write_atomically(const std::filesystem::path& file, Body body) {
-  std::error_code ec;
-  std::filesystem::create_directories(
-      file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path(), ec);
-  if (ec) throw_write_error(file, "cannot create its folder: " + ec.message());
+  create_folder_of(file);
   const std::filesystem::path part = part_path(file);
+  std::error_code ec;
   try {
     {
       File f(part, File::Mode::create);
