@@ -420,8 +420,9 @@ std::string read_case_text(const std::filesystem::path& file) {
 std::string case_hash(const core::Case& c) {
   std::string text;
   for (const auto& spec : core::schema()) {
+    // The sweep's own keys shape the sweep, not one run of it (Case::without_sweep).
     if (spec.path == "output.directory" || spec.path == "output.name" ||
-        spec.path == "output.write_file")
+        spec.path == "output.write_file" || spec.path.starts_with("sweep."))
       continue;
     text += std::string(spec.path) + " = " + core::format_value(c.value(spec.path)) + "\n";
   }

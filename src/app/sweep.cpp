@@ -600,8 +600,8 @@ std::unique_ptr<io::FolderLock> lock_folder(const std::filesystem::path& folder,
   std::filesystem::create_directories(folder, ec);
   if (ec) io::throw_write_error(folder, "cannot create the folder: " + ec.message());
   auto lock = std::make_unique<io::FolderLock>(folder, wait, [&](long pid) {
-    std::fprintf(stderr, "waiting for process %ld, which is writing into %s\n", pid,
-                 folder.c_str());
+    const std::string who = pid > 0 ? "process " + std::to_string(pid) : "another process";
+    std::fprintf(stderr, "waiting for %s, which is writing into %s\n", who.c_str(), folder.c_str());
   });
   std::filesystem::create_directories(folder / "runs", ec);
   if (ec) io::throw_write_error(folder / "runs", "cannot create the folder: " + ec.message());

@@ -14,6 +14,6 @@ set_tests_properties(docs.generated PROPERTIES LABELS unit
   ENVIRONMENT "TAPDECAY=$<TARGET_FILE:tapdecay>")
 
 # The CLI's files on a full disk, with two processes at once, in a locked or moved sweep folder.
-tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_io LABEL unit TIMEOUT 120)
+tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 target_compile_definitions(cli_files_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(cli_files_test tapdecay)

@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include "tapdecay/app/run.hpp"
+#include "tapdecay/core/case.hpp"
 #include "tapdecay/io/files.hpp"
 #include "tapdecay/io/hdf5.hpp"
 
@@ -240,6 +242,38 @@ TEST_F(CliFiles, AMovedSweepFolderIsReusedAChangedCaseRerun) {
       run("sweep -q '" + file.string() + "'" + at + " --set contact.restitution=0.6");
   ASSERT_EQ(changed.code, 0) << changed.err;
   EXPECT_TRUE(contains(changed.out, "2 runs: 2 ran, 0 done before"));
+}
+
+TEST_F(CliFiles, TheCaseHashLeavesOutWhereTheFileIsAndReadsOldFiles) {
+  const core::Case c = core::Case::from_file(write_case("hash.toml"), {});
+  const std::string h = app::case_hash(c);
+  EXPECT_EQ(h.size(), 16u);
+  EXPECT_EQ(app::case_hash(c.with("output.directory", std::string("elsewhere"))), h);
+  EXPECT_EQ(app::case_hash(c.with("output.name", std::string("other"))), h);
+  EXPECT_EQ(app::case_hash(c.with("output.write_file", false)), h);
+  EXPECT_EQ(app::case_hash(c.with("sweep.jobs", std::int64_t{3})), h);
+  EXPECT_NE(app::case_hash(c.with("contact.restitution", 0.6)), h);
+  EXPECT_NE(app::case_hash(c.with("output.sample_interval", 1e-3)), h);  // the series change
+  // A derived default set explicitly to its value is the same case.
+  EXPECT_EQ(app::case_hash(c.with("contact.wall_restitution", 0.5)), h);
+
+  const fs::path file = out_dir() / "hash.h5";
+  (void)app::run_case(c, {file, nullptr});
+  EXPECT_EQ(io::File(file, io::File::Mode::read).attr_string("case_hash"), h);
+  EXPECT_EQ(app::read_case_hash(file), h);
+  // A file of an older version, without case_hash: its stored case, hashed.
+  {
+    io::File f(file, io::File::Mode::read_write);
+    ASSERT_GE(H5Adelete(f.id(), "case_hash"), 0);
+  }
+  ASSERT_FALSE(io::File(file, io::File::Mode::read).has_attr("case_hash"));
+  EXPECT_EQ(app::read_case_hash(file), h);
+  // ... whose case this version cannot load: no hash, so no reuse.
+  {
+    io::File f(file, io::File::Mode::read_write);
+    f.attr("case", std::string("[scene]\nno_such_key = 1\n"));
+  }
+  EXPECT_EQ(app::read_case_hash(file), "");
 }
 
 }  // namespace

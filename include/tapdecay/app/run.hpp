@@ -57,8 +57,8 @@ std::string run_name(const core::Case& c);
 // Reads /summary of an existing run file; throws if the file is not a complete run file.
 RunRecord read_run_record(const std::filesystem::path& file);
 std::string read_case_text(const std::filesystem::path& file);
-// What decides a run's content, as a hash (16 hex digits): every key of the case (its sweep section
-// aside) but those that only place or name the file: output.directory, output.name and
+// What decides a run's content, as a hash (16 hex digits): every key of the case but the sweep's
+// (sweep.*) and those that only place or name the file: output.directory, output.name and
 // output.write_file. A run file stores it as its root attribute case_hash (docs/output.md).
 std::string case_hash(const core::Case& c);
 // A run file's case_hash; for a file written before it was stored, the hash of its stored case read
