@@ -120,7 +120,7 @@ void write_text_atomically(const fs::path& file, std::string_view text) {
   const fs::path part = part_path(file);
   std::error_code ec;
   try {
-    Descriptor d{::open(part.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644)};
+    Descriptor d{::open(part.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666)};
     if (d.fd < 0) throw_write_error(file, os_reason(errno));
     for (std::size_t done = 0; done < text.size();) {
       const ssize_t n = ::write(d.fd, text.data() + done, text.size() - done);
