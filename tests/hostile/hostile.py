@@ -35,17 +35,20 @@ sample_interval = 0.01
 
 class Entry:
     def __init__(self, name, args, case=None, files=None, mention=(), refuse=True, codes=(0, 1, 3),
-                 setup=None):
+                 file_limit_kib=0):
         self.name, self.args, self.case, self.files = name, args, case, files or {}
-        self.mention, self.refuse, self.codes, self.setup = list(mention), refuse, codes, setup
+        self.mention, self.refuse, self.codes = list(mention), refuse, codes
+        self.file_limit_kib = file_limit_kib  # a full disk: `ulimit -f` for the command
 
 
-def refuse(name, case=None, args=None, mention=(), files=None, setup=None):
-    return Entry(name, args or ["check", "case.toml"], case, files, mention, True, setup=setup)
+def refuse(name, case=None, args=None, mention=(), files=None):
+    return Entry(name, args or ["check", "case.toml"], case, files, mention, True)
 
 
-def survive(name, case=None, args=None, codes=(0, 1, 3), files=None, setup=None):
-    return Entry(name, args or ["run", "-q", "case.toml"], case, files, (), False, codes, setup)
+def survive(name, case=None, args=None, codes=(0, 1, 3), files=None, file_limit_kib=0,
+            mention=()):
+    return Entry(name, args or ["run", "-q", "case.toml"], case, files, mention, False, codes,
+                 file_limit_kib)
 
 
 def set_key(text, key, value):
@@ -343,10 +346,24 @@ def survivor_entries():
     ]
 
 
+def full_disk_entries():
+    """Writes that fail part-way (a file-size limit stands in for a full disk): exit 1 with the
+    reason, no run file under its final name that does not open, no .part left."""
+    big = set_key(set_key(BASE, "output.trajectories", "true"), "output.sample_interval", "1e-4")
+    sweep = big + '[sweep.vary]\n"scene.n_particles" = [2, 3, 4, 5]\n'
+    e = []
+    for kib in (1, 8, 64):
+        e.append(survive(f"full disk at {kib} KiB: run", big, codes=(1,), file_limit_kib=kib,
+                         mention=["File too large"]))
+        e.append(survive(f"full disk at {kib} KiB: sweep", sweep, ["sweep", "-q", "case.toml"],
+                         codes=(1,), file_limit_kib=kib))
+    return e
+
+
 def all_entries(tapdecay):
     return (syntax_entries() + structure_entries() + range_entries(schema(tapdecay)) +
             limit_entries() + name_entries() + set_entries() + cross_entries() + cg_entries() +
-            survivor_entries())
+            survivor_entries() + full_disk_entries())
 
 
 def files_under(root):
@@ -384,9 +401,12 @@ def check_entry(tapdecay, entry, timeout):
         if os.path.exists(abs_probe):
             os.remove(abs_probe)
         t0 = time.monotonic()
+        cmd = [tapdecay] + entry.args
+        if entry.file_limit_kib:
+            cmd = ["bash", "-c", f'ulimit -f {entry.file_limit_kib}; exec "$@"', "bash"] + cmd
         try:
-            p = subprocess.run([tapdecay] + entry.args, cwd=work, capture_output=True,
-                               timeout=timeout, start_new_session=True)
+            p = subprocess.run(cmd, cwd=work, capture_output=True, timeout=timeout,
+                               start_new_session=True)
         except subprocess.TimeoutExpired:
             return f"no answer within {timeout} s"
         wall = time.monotonic() - t0
@@ -412,6 +432,9 @@ def check_entry(tapdecay, entry, timeout):
         problems = []
         if p.returncode not in entry.codes:
             problems.append(f"exit {p.returncode}, expected one of {entry.codes}")
+        missing = [m for m in entry.mention if m.lower() not in err.lower()]
+        if missing:
+            problems.append(f"message does not name {missing}")
         for f in new:
             if (f.endswith(".h5") and not f.endswith(("results.h5", ".cg.h5")) and
                     not opens_as_run_file(os.path.join(root, f))):
