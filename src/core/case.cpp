@@ -3,13 +3,20 @@
 #include "tapdecay/core/case.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <toml.hpp>
+#include <utility>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "tapdecay/core/error.hpp"
 
@@ -136,6 +143,12 @@ bool check(const KeySpec& spec, const Value& v, std::string& why) {
       why = std::string(spec.path) + " = " + format_value(v) + " is not allowed: " + spec.allowed();
       return false;
     }
+    if (spec.check_text) {
+      if (const std::string problem = spec.check_text(s); !problem.empty()) {
+        why = std::string(spec.path) + " = " + format_value(v) + " " + problem;
+        return false;
+      }
+    }
   }
   return true;
 }
@@ -146,6 +159,16 @@ std::string did_you_mean(std::string_view path) {
 }
 
 std::string unknown_key_message(std::string_view path, std::string_view where) {
+  // A value given for a table (`scene = 5`): name the table's keys rather than a near miss.
+  const std::string prefix = std::string(path) + ".";
+  std::string keys;
+  int listed = 0;
+  for (const auto& spec : schema())
+    if (spec.path.starts_with(prefix) && listed++ < 3)
+      keys += std::string(listed > 1 ? ", " : "") + std::string(spec.path);
+  if (listed > 0)
+    return "'" + std::string(path) + "'" + std::string(where) + " is a table of keys (" + keys +
+           (listed > 3 ? ", ..." : "") + "), not a value";
   return "unknown key '" + std::string(path) + "'" + std::string(where) + did_you_mean(path);
 }
 
@@ -160,23 +183,164 @@ void read_sweep_settings(const std::map<std::string, Value, std::less<>>& values
   if (const Value* v = get("sweep.jobs")) s.jobs = std::get<std::int64_t>(*v);
 }
 
+// --- Limits checked before the TOML parser sees a text (it recurses once per nesting level and
+// takes any bytes).
+
+std::string line_of(std::string_view text, std::size_t pos) {
+  return "line " + std::to_string(1 + std::count(text.begin(), text.begin() + pos, '\n'));
+}
+
+// The length of the UTF-8 sequence at text[i] (1 to 4), 0 if it is not valid UTF-8 (overlong,
+// surrogate, above U+10FFFF or truncated).
+std::size_t utf8_length(std::string_view text, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(text[i + k]); };
+  const unsigned char c = b(0);
+  if (c < 0x80) return 1;
+  std::size_t n = 0;
+  std::uint32_t cp = 0;
+  if ((c & 0xE0) == 0xC0)
+    n = 2, cp = c & 0x1F;
+  else if ((c & 0xF0) == 0xE0)
+    n = 3, cp = c & 0x0F;
+  else if ((c & 0xF8) == 0xF0)
+    n = 4, cp = c & 0x07;
+  else
+    return 0;
+  if (i + n > text.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    if ((b(k) & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (b(k) & 0x3F);
+  }
+  const std::uint32_t least[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < least[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return n;
+}
+
+// NUL bytes and invalid UTF-8: TOML text is UTF-8, and a NUL would cut a value short where it is
+// used as a C string (a file name).
+std::string encoding_problem(std::string_view text, std::string_view source) {
+  for (std::size_t i = 0; i < text.size();) {
+    if (text[i] == '\0')
+      return std::string(source) + ": a NUL byte at " + line_of(text, i) +
+             "; a case file is UTF-8 text without NUL bytes";
+    const std::size_t n = utf8_length(text, i);
+    if (n == 0)
+      return std::string(source) + ": invalid UTF-8 at " + line_of(text, i) +
+             "; a case file is UTF-8 text";
+    i += n;
+  }
+  return "";
+}
+
+// The end of the string that starts at text[i] (one past its closing quote, or where a one-line
+// string ends at a newline or the text's end: the parser then reports it).
+std::size_t skip_string(std::string_view text, std::size_t i) {
+  const char q = text[i];
+  const bool basic = q == '"';
+  if (text.substr(i, 3) == std::string(3, q)) {  // multi-line
+    for (std::size_t k = i + 3; k < text.size(); ++k) {
+      if (basic && text[k] == '\\') {
+        ++k;
+      } else if (text.substr(k, 3) == std::string(3, q)) {
+        std::size_t run = 3;  // up to two quotes before the closing three belong to the string
+        while (run < 5 && k + run < text.size() && text[k + run] == q) ++run;
+        return k + run;
+      }
+    }
+    return text.size();
+  }
+  for (std::size_t k = i + 1; k < text.size(); ++k) {
+    if (text[k] == '\n') return k;
+    if (basic && text[k] == '\\' && k + 1 < text.size() && text[k + 1] != '\n')
+      ++k;
+    else if (text[k] == q)
+      return k + 1;
+  }
+  return text.size();
+}
+
+// Nesting deeper than kMaxNestingDepth: arrays and inline tables ([ and { outside strings and
+// comments) and dotted keys (the dots of one key or header, each a table level).
+std::string nesting_problem(std::string_view text, std::string_view source) {
+  std::size_t depth = 0, dots = 0;
+  for (std::size_t i = 0; i < text.size();) {
+    const char c = text[i];
+    if (c == '"' || c == '\'') {
+      i = skip_string(text, i);
+      continue;
+    }
+    if (c == '#') {
+      while (i < text.size() && text[i] != '\n') ++i;
+      continue;
+    }
+    if (c == '[' || c == '{') {
+      if (++depth > kMaxNestingDepth)
+        return std::string(source) + ": arrays or inline tables nested deeper than " +
+               std::to_string(kMaxNestingDepth) + " levels at " + line_of(text, i) +
+               " (the limit of the case loader)";
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+    // A dotted key's parts: counted up to the next separator (values' dots, as in 1.5, too).
+    if (c == '\n' || c == ',' || c == '=' || c == '[' || c == ']' || c == '{' || c == '}') dots = 0;
+    if (c == '.' && ++dots > kMaxNestingDepth)
+      return std::string(source) + ": a dotted key of more than " +
+             std::to_string(kMaxNestingDepth) + " parts at " + line_of(text, i) +
+             " (the limit of the case loader)";
+    ++i;
+  }
+  return "";
+}
+
+// Every limit of a text before it is parsed; throws InputError.
+void check_text_limits(std::string_view text, std::string_view source) {
+  if (text.size() > kMaxCaseBytes)
+    throw InputError({std::string(source) + " is larger than " +
+                      std::to_string(kMaxCaseBytes >> 20) + " MiB (" + std::to_string(text.size()) +
+                      " bytes; the limit of the case loader)"});
+  if (std::string p = encoding_problem(text, source); !p.empty()) throw InputError({p});
+  if (std::string p = nesting_problem(text, source); !p.empty()) throw InputError({p});
+}
+
+// A --set value taken as a string without quotes: a word of letters, digits and _ - . /.
+bool is_bare_word(std::string_view s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
+           ch == '_' || ch == '-' || ch == '.' || ch == '/';
+  });
+}
+
+std::string_view trim(std::string_view v) {
+  while (!v.empty() && (v.front() == ' ' || v.front() == '\t')) v.remove_prefix(1);
+  while (!v.empty() && (v.back() == ' ' || v.back() == '\t')) v.remove_suffix(1);
+  return v;
+}
+
+std::string first_line(const std::string& s) {
+  std::string line = s.substr(0, s.find('\n'));
+  return line.empty() ? s : line;
+}
+
 struct Loader {
   std::map<std::string, Value, std::less<>> values;
   std::map<std::string, std::vector<Value>, std::less<>> vary;
   std::vector<std::string> vary_order;
   std::vector<std::string> problems;
-  std::string where;  // " in FILE"
+  std::string where;    // " in FILE"
+  std::string context;  // "--set 'key=value': " while an override is applied
+
+  void problem(const std::string& why) { problems.push_back(context + why); }
 
   void set_scalar(const std::string& path, const toml::value& v) {
     const KeySpec* spec = find_key(path);
     if (!spec) {
-      problems.push_back(unknown_key_message(path, where));
+      problem(unknown_key_message(path, where));
       return;
     }
     Value out;
     std::string why;
     if (!convert(*spec, v, out, why) || !check(*spec, out, why)) {
-      problems.push_back(why);
+      problem(why);
       return;
     }
     values[path] = out;
@@ -185,12 +349,12 @@ struct Loader {
   void set_vary(const std::string& key, const toml::value& v) {
     const KeySpec* spec = find_key(key);
     if (key.starts_with("sweep.")) {
-      problems.push_back("sweep.vary: '" + key + "'" + where +
-                         " cannot be swept: the keys of [sweep] configure the sweep itself");
+      problem("sweep.vary: '" + key + "'" + where +
+              " cannot be swept: the keys of [sweep] configure the sweep itself");
       return;
     }
     if (!spec) {
-      problems.push_back("sweep.vary: " + unknown_key_message(key, where));
+      problem("sweep.vary: " + unknown_key_message(key, where));
       return;
     }
     std::vector<Value> list;
@@ -198,14 +362,14 @@ struct Loader {
       Value out;
       std::string why;
       if (!convert(*spec, item, out, why) || !check(*spec, out, why)) {
-        problems.push_back("sweep.vary: " + why);
+        problem("sweep.vary: " + why);
         return;
       }
       list.push_back(out);
     };
     if (v.is_array()) {
       for (const auto& item : v.as_array()) add(item);
-      if (v.as_array().empty()) problems.push_back("sweep.vary." + key + ": empty list");
+      if (v.as_array().empty()) problem("sweep.vary." + key + ": empty list");
     } else {
       add(v);
     }
@@ -230,39 +394,72 @@ struct Loader {
           set_vary(path, v);
       } else if (path == "sweep.vary") {
         if (!v.is_table()) {
-          problems.push_back("sweep.vary: expected a table of key = [values]");
+          problem("sweep.vary: expected a table of key = [values]");
           continue;
         }
         walk(v, "", true);
-      } else if (v.is_table()) {
+      } else if (v.is_table() && !find_key(path)) {
         walk(v, path);
       } else {
-        set_scalar(path, v);
+        set_scalar(path, v);  // a table for a key's value: a type error
       }
     }
   }
 
+  // The value of a --set as TOML ("v = VALUE" must parse to that one key), or a bare word as a
+  // string. False (and a problem) otherwise.
+  bool parse_override_value(const std::string& raw, toml::value& parsed) {
+    if (std::string p = nesting_problem(raw, "the value"); !p.empty()) {
+      problem(p);
+      return false;
+    }
+    try {
+      std::istringstream in("v = " + raw + "\n");
+      const toml::value t = toml::parse(in, "--set");
+      if (t.as_table().size() != 1 || !t.as_table().count("v")) {
+        problem("text after the value; one key=value per --set");
+        return false;
+      }
+      parsed = t.as_table().at("v");
+      return true;
+    } catch (const std::exception& e) {
+      const std::string_view word = trim(raw);
+      if (word.empty() || is_bare_word(word)) {
+        parsed = toml::value(std::string(word));
+        return true;
+      }
+      problem("not a TOML value (" + first_line(e.what()) +
+              "); a string other than a bare word of letters, digits and _ - . / needs quotes: "
+              "key=\"text\"");
+      return false;
+    }
+  }
+
   void apply_override(const std::string& text) {
+    context = "--set " + format_value(Value{text}) + ": ";
+    const std::string saved_where = std::exchange(where, "");
+    apply_override_text(text);
+    where = saved_where;
+    context.clear();
+  }
+
+  void apply_override_text(const std::string& text) {
     const auto eq = text.find('=');
     if (eq == std::string::npos || eq == 0) {
-      problems.push_back("--set '" + text + "': expected key=value");
+      problem("expected key=value");
       return;
     }
-    std::string key = text.substr(0, eq);
-    key.erase(key.find_last_not_of(" \t") + 1);
-    const std::string raw = text.substr(eq + 1);
-    toml::value parsed;
-    try {
-      std::istringstream in("v = " + raw);
-      parsed = toml::parse(in, "--set").as_table().at("v");
-    } catch (const std::exception&) {
-      parsed = toml::value(raw);  // a bare word: take it as a string
+    const std::string key(trim(std::string_view(text).substr(0, eq)));
+    if (key.empty()) {
+      problem("expected key=value");
+      return;
     }
+    toml::value parsed;
+    if (!parse_override_value(text.substr(eq + 1), parsed)) return;
     if (key.starts_with(kVaryPrefix)) {
       set_vary(key.substr(kVaryPrefix.size()), parsed);
     } else if (parsed.is_array() || parsed.is_table()) {
-      problems.push_back("--set " + key + ": expected a single value, got " +
-                         toml_type_name(parsed));
+      problem(key + ": expected a single value, got " + toml_type_name(parsed));
     } else {
       set_scalar(key, parsed);
     }
@@ -378,20 +575,64 @@ std::vector<KeySpec> sweep_keys() {
 
 std::size_t SweepSpec::point_count() const {
   std::size_t n = 1;
-  for (const auto& a : axes) n *= a.values.size();
+  for (const auto& a : axes) {
+    const std::size_t k = a.values.size();
+    if (k != 0 && n > std::numeric_limits<std::size_t>::max() / k)
+      return std::numeric_limits<std::size_t>::max();
+    n *= k;
+  }
   return n;
 }
 
+namespace {
+
+// The text of a case file: a regular file of at most kMaxCaseBytes, read in a bounded loop (a
+// device or /proc file is refused or fails with the system's reason, never taken as empty).
+std::string read_case_file(const std::filesystem::path& file) {
+  const std::string name = file.string();
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throw InputError({"cannot open case file '" + name + "': " + std::strerror(errno)});
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0)
+    throw InputError({"cannot read case file '" + name + "': " + std::strerror(errno)});
+  if (S_ISDIR(st.st_mode))
+    throw InputError({"case file '" + name + "' is a directory, not a file"});
+  if (!S_ISREG(st.st_mode))
+    throw InputError({"case file '" + name + "' is not a regular file (a device, pipe or socket)"});
+  if (static_cast<std::uintmax_t>(st.st_size) > kMaxCaseBytes)
+    throw InputError({"case file '" + name + "' is larger than " +
+                      std::to_string(kMaxCaseBytes >> 20) + " MiB (" + std::to_string(st.st_size) +
+                      " bytes; the limit of the case loader)"});
+  std::string text;
+  char buf[65536];
+  for (;;) {
+    const ssize_t got = ::read(fd, buf, sizeof buf);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0)
+      throw InputError({"cannot read case file '" + name + "': " + std::strerror(errno)});
+    if (got == 0) break;
+    if (text.size() + static_cast<std::size_t>(got) > kMaxCaseBytes)  // grew while read
+      throw InputError({"case file '" + name + "' is larger than " +
+                        std::to_string(kMaxCaseBytes >> 20) +
+                        " MiB (the limit of the case loader)"});
+    text.append(buf, static_cast<std::size_t>(got));
+  }
+  return text;
+}
+
+}  // namespace
+
 Case Case::from_file(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
-  std::ifstream in(file);
-  if (!in) throw InputError({"cannot open case file '" + file.string() + "'"});
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return from_string(ss.str(), file.string(), overrides);
+  return from_string(read_case_file(file), file.string(), overrides);
 }
 
 Case Case::from_string(std::string_view toml_text, std::string_view source_name,
                        const std::vector<std::string>& overrides) {
+  check_text_limits(toml_text, source_name.empty() ? "the case" : source_name);
   Loader l;
   l.where = source_name.empty() ? "" : " in " + std::string(source_name);
   try {
@@ -400,6 +641,8 @@ Case Case::from_string(std::string_view toml_text, std::string_view source_name,
     l.walk(root, "");
   } catch (const toml::syntax_error& e) {
     throw InputError({std::string("TOML syntax error: ") + e.what()});
+  } catch (const toml::exception& e) {
+    throw InputError({std::string("TOML error: ") + e.what()});
   }
   for (const auto& o : overrides) l.apply_override(o);
   std::set<std::string, std::less<>> explicit_keys;

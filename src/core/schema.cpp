@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "tapdecay/core/case.hpp"
 
@@ -19,8 +20,9 @@ std::vector<KeySpec>& registry() {
 }
 
 KeySpec string_spec(std::string_view path, std::string_view def, std::string_view doc) {
-  return KeySpec{path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false, {}, {},
-                 "",   doc};
+  return KeySpec{
+      path, Type::string, Value{std::string(def)}, {}, -kInf, kInf, false, false, {}, {}, "", doc,
+      {}};
 }
 
 std::string default_text(const KeySpec& k) {
@@ -32,8 +34,8 @@ std::string default_text(const KeySpec& k) {
 
 KeySpec real_key(std::string_view path, double def, double lo, double hi, bool lo_exclusive,
                  bool hi_exclusive, std::string_view unit, std::string_view doc) {
-  return KeySpec{path,         Type::real,   Value{def}, {}, lo,   hi,
-                 lo_exclusive, hi_exclusive, {},         {}, unit, doc};
+  return KeySpec{path,         Type::real, Value{def}, {},   lo,  hi, lo_exclusive,
+                 hi_exclusive, {},         {},         unit, doc, {}};
 }
 KeySpec real_key_from(std::string_view path, std::string_view from, double lo, double hi,
                       bool lo_exclusive, bool hi_exclusive, std::string_view unit,
@@ -44,10 +46,11 @@ KeySpec real_key_from(std::string_view path, std::string_view from, double lo, d
 }
 KeySpec integer_key(std::string_view path, std::int64_t def, double lo, double hi,
                     std::string_view doc) {
-  return KeySpec{path, Type::integer, Value{def}, {}, lo, hi, false, false, {}, {}, "", doc};
+  return KeySpec{path, Type::integer, Value{def}, {}, lo, hi, false, false, {}, {}, "", doc, {}};
 }
 KeySpec bool_key(std::string_view path, bool def, std::string_view doc) {
-  return KeySpec{path, Type::boolean, Value{def}, {}, -kInf, kInf, false, false, {}, {}, "", doc};
+  return KeySpec{path, Type::boolean, Value{def}, {}, -kInf, kInf, false, false, {}, {},
+                 "",   doc,           {}};
 }
 KeySpec choice_key(std::string_view path, std::string_view def,
                    std::vector<std::string_view> choices, std::string_view doc) {
@@ -63,6 +66,48 @@ KeySpec choice_key(std::string_view path, std::string_view def,
 }
 KeySpec string_key(std::string_view path, std::string_view def, std::string_view doc) {
   return string_spec(path, def, doc);
+}
+KeySpec string_key(std::string_view path, std::string_view def, std::string_view doc,
+                   std::function<std::string(const std::string&)> check_text) {
+  KeySpec k = string_spec(path, def, doc);
+  k.check_text = std::move(check_text);
+  return k;
+}
+
+std::string control_character_problem(const std::string& s) {
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto u = static_cast<unsigned char>(s[i]);
+    if (u < 0x20 || u == 0x7f)
+      return "holds a control character (code " + std::to_string(u) + ") at position " +
+             std::to_string(i) + "; allowed: no NUL, newline or other control character";
+  }
+  return "";
+}
+
+std::string file_name_problem(const std::string& s) {
+  const std::string rule =
+      "allowed: letters, digits and . _ - only, not starting with '.', at most " +
+      std::to_string(kMaxFileNameLength) + " characters";
+  if (s.size() > kMaxFileNameLength)
+    return "is " + std::to_string(s.size()) + " characters long; " + rule;
+  if (!s.empty() && s.front() == '.') return "starts with '.'; " + rule;
+  for (char ch : s) {
+    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+                    (ch >= '0' && ch <= '9') || ch == '.' || ch == '_' || ch == '-';
+    if (!ok) {
+      const auto u = static_cast<unsigned char>(ch);
+      std::string what = "the byte ";
+      if (u < 0x20 || u == 0x7f || u >= 0x80) {
+        what += std::to_string(u);
+      } else {
+        what = "'";
+        what += ch;
+        what += '\'';
+      }
+      return "holds " + what + " (a run name is a file name in output.directory); " + rule;
+    }
+  }
+  return "";
 }
 
 void register_keys(std::vector<KeySpec> table) {

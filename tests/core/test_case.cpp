@@ -215,13 +215,13 @@ TEST(CaseSet, OverridesOfEachType) {
   const Case c = Case::from_string(
       "[contact]\nrestitution = 0.5\n[scene]\nn_particles = 2\n", "t",
       {"contact.restitution=0.7", "scene.n_particles=3", "integrator.skip_free_flight=false",
-       "tap.waveform=raised_cosine", "output.name=\"my run\"", "output.directory=/tmp/some dir/x",
-       "scene.gravity = 9"});
+       "tap.waveform=raised_cosine", "output.name=\"my_run\"",
+       "output.directory=\"/tmp/some dir/x\"", "scene.gravity = 9"});
   EXPECT_EQ(c.real("contact.restitution"), 0.7);
   EXPECT_EQ(c.integer("scene.n_particles"), 3);
   EXPECT_FALSE(c.boolean("integrator.skip_free_flight"));
   EXPECT_EQ(c.string("tap.waveform"), "raised_cosine");
-  EXPECT_EQ(c.string("output.name"), "my run");
+  EXPECT_EQ(c.string("output.name"), "my_run");
   EXPECT_EQ(c.string("output.directory"), "/tmp/some dir/x");
   EXPECT_EQ(c.real("scene.gravity"), 9.0);
 }
@@ -443,7 +443,8 @@ Case rich_case() {
       "[tap]\nwaveform = \"raised_cosine\"\namplitude_over_d = 0.3\namplitude_relative_shift = "
       "-1e-9\n"
       "[protocol]\nmax_time = 1000\nrest_threshold = 0.1\n"
-      "[output]\nname = \"a \\\"quoted\\\" \\\\ name\"\ndirectory = \"/tmp/x y\"\n"
+      "[bsr]\nkernel_parameters = \"a \\\"quoted\\\" \\\\ name\"\n"
+      "[output]\nname = \"rich-run\"\ndirectory = \"/tmp/x y\"\n"
       "sample_interval = 0.0\n"
       "[sweep]\nensemble = 2\nperturbation = 3e-9\n"
       "[sweep.vary]\n\"contact.restitution\" = [0.5, 0.9]\n\"scene.n_particles\" = [1, 2, 3]\n"
@@ -465,7 +466,7 @@ void expect_same_case(const Case& a, const Case& b) {
 
 TEST(CaseToml, ResolvedTextRoundTrips) {
   const Case c = rich_case();
-  EXPECT_EQ(c.string("output.name"), "a \"quoted\" \\ name");
+  EXPECT_EQ(c.string("bsr.kernel_parameters"), "a \"quoted\" \\ name");
   const std::string text = c.to_toml();
   const Case back = Case::from_string(text, "resolved.toml");
   expect_same_case(c, back);

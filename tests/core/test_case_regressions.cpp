@@ -56,10 +56,10 @@ TEST(CaseKnownBugs, DottedKeysInSweepVary) {
 // written raw into a basic string, and the resolved text stored in every run file is not valid
 // TOML.
 TEST(CaseKnownBugs, StringWithControlCharactersRoundTrips) {
-  const Case c = Case::from_string("[output]\nname = \"two\\nlines\\u0001\"\n", "t");
-  ASSERT_EQ(c.string("output.name"), "two\nlines\x01");
+  const Case c = Case::from_string("[bsr]\nkernel_parameters = \"two\\nlines\\u0001\"\n", "t");
+  ASSERT_EQ(c.string("bsr.kernel_parameters"), "two\nlines\x01");
   const Case back = Case::from_string(c.to_toml(), "resolved");
-  EXPECT_EQ(back.string("output.name"), c.string("output.name"));
+  EXPECT_EQ(back.string("bsr.kernel_parameters"), c.string("bsr.kernel_parameters"));
 }
 
 }  // namespace

@@ -36,6 +36,9 @@ struct KeySpec {
   std::function<std::vector<std::string>()> choices_from;  // replaces `choices` when set
   std::string_view unit;
   std::string_view doc;
+  // Strings: a further check of the text; returns why the value is refused, empty when it is fine
+  // (a safe file name, no control characters).
+  std::function<std::string(const std::string&)> check_text = {};
 
   std::vector<std::string> choice_names() const;  // empty: any string
   std::string allowed() const;                    // "(0, 1]", "one of: a, b", "true or false"
@@ -57,6 +60,22 @@ KeySpec choice_key(std::string_view path, std::string_view def,
 KeySpec choice_key(std::string_view path, std::string_view def,
                    std::function<std::vector<std::string>()> choices_from, std::string_view doc);
 KeySpec string_key(std::string_view path, std::string_view def, std::string_view doc);
+// A string key whose values must also pass `check_text` (see KeySpec::check_text).
+KeySpec string_key(std::string_view path, std::string_view def, std::string_view doc,
+                   std::function<std::string(const std::string&)> check_text);
+
+// Checks for string keys: why `s` is not a safe file name (only [A-Za-z0-9._-], not starting with
+// '.', at most kMaxFileNameLength characters), or why it holds a NUL or control character; empty
+// when it is fine.
+inline constexpr std::size_t kMaxFileNameLength = 200;
+std::string file_name_problem(const std::string& s);
+std::string control_character_problem(const std::string& s);
+
+// Limits of the case loader, refused before the TOML parser sees the text: the size of a case file
+// (the largest real case is a few kB) and the nesting of arrays, inline tables and dotted keys
+// (the parser recurses once per level).
+inline constexpr std::size_t kMaxCaseBytes = std::size_t{4} << 20;  // 4 MiB
+inline constexpr std::size_t kMaxNestingDepth = 64;
 
 // The key registry. Tables are registered before any case is loaded (not thread-safe against
 // loading); keys keep their registration order, the order they are documented and written in.
@@ -90,6 +109,7 @@ struct SweepSpec {
   std::int64_t ensemble = 1;
   double perturbation = 0.0;
   std::int64_t jobs = 0;
+  // The product of the axes' lengths, saturated at SIZE_MAX (it cannot wrap around).
   std::size_t point_count() const;
 };
 // sweep.ensemble, sweep.perturbation, sweep.jobs.
@@ -97,8 +117,10 @@ std::vector<KeySpec> sweep_keys();
 
 class Case {
  public:
-  // Parse, apply overrides ("key=value", value in TOML syntax or a bare string), fill defaults and
-  // validate. Throws InputError listing every problem.
+  // Parse, apply overrides ("key=value", value in TOML syntax or a bare word of letters, digits and
+  // _ - . / taken as a string), fill defaults and validate. Throws InputError listing every
+  // problem. from_file reads at most kMaxCaseBytes of a regular file; a read error is an InputError
+  // naming the file and the system's reason.
   static Case from_file(const std::filesystem::path& file,
                         const std::vector<std::string>& overrides = {});
   static Case from_string(std::string_view toml_text, std::string_view source_name,
