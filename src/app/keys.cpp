@@ -32,10 +32,19 @@ std::vector<KeySpec> selection_keys() {
 
 std::vector<KeySpec> output_keys() {
   return {
-      string_key("output.directory", "runs", "Folder for run files (created)."),
-      string_key("output.name", "", "Run name; empty: the case file's name."),
+      string_key("output.directory", "runs",
+                 "Folder for run files (created); no NUL, newline or other control character.",
+                 control_character_problem),
+      string_key("output.name", "",
+                 "Run name, the file name of the run (NAME.h5) or sweep folder in "
+                 "output.directory: only letters, digits and . _ -, not starting with '.', at most "
+                 "200 characters (no path: a name cannot leave output.directory); empty: the case "
+                 "file's name, which must then be such a name.",
+                 file_name_problem),
       real_key("output.sample_interval", 1e-2, 0.0, 1e6, false, false, "s",
-               "Time between samples of the /series datasets; 0 disables them."),
+               "Time between samples of the /series datasets; 0 disables them. A run's estimated "
+               "output, protocol.max_time / this samples, may not exceed 8 GiB (docs/cases.md, "
+               "\"Limits\")."),
       bool_key("output.trajectories", false,
                "Also store z and v of every particle at each sample (slot2d/box3d: x, y, v_x, "
                "v_y too)."),

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/limits.hpp"
 #include "tapdecay/bridge/record.hpp"
 #include "tapdecay/bsr/registry.hpp"
 #include "tapdecay/bsr/settings.hpp"
@@ -313,6 +314,7 @@ core::TapResult run_engine(const PreparedRun& run, core::SampleSink* sink, Serie
 }  // namespace
 
 PreparedRun prepare(const core::Case& case_) {
+  check_run_limits(case_);  // limits.hpp: names, finite derived values, the output's size
   PreparedRun run;
   run.c = case_;
   const core::Case& c = run.c;

@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/limits.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/theory/fit.hpp"
@@ -596,6 +597,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   SweepResult res;
   res.folder = sweep_folder(c);
   for (const auto& a : spec.axes) res.keys.push_back(a.key);
+  check_sweep_limits(c);  // limits.hpp: before the folder or any run exists
   std::filesystem::create_directories(res.folder / "runs");
   const std::vector<PreparedRun> prepared = plan_runs(c, res);
 

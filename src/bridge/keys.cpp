@@ -16,9 +16,9 @@ std::vector<KeySpec> case_keys() {
                "laterally averaged in slot2d/box3d; docs/bridge.md)."),
       choice_key("coarse_grain.kernel", "gaussian", kernel_shape_names,
                  "Kernel: Gaussian cut off at 3w (normalised over its support) or Lucy."),
-      real_key("coarse_grain.width_over_d", 0.5, 0.0, 100.0, true, false, "",
+      real_key("coarse_grain.width_over_d", 0.5, 1e-3, 100.0, false, false, "",
                "w/d, the kernel width (the per-axis standard deviation; docs/bridge.md)."),
-      real_key("coarse_grain.spacing_over_d", 0.25, 0.0, 100.0, true, false, "",
+      real_key("coarse_grain.spacing_over_d", 0.25, 1e-3, 100.0, false, false, "",
                "Cell width of the profiles over d; cells are multiples of it from z = 0."),
       real_key("coarse_grain.interval", 0.0, 0.0, 1e6, false, false, "s",
                "Time between snapshots (the first sample at or after each multiple); 0: every "
@@ -31,7 +31,7 @@ std::vector<KeySpec> case_keys() {
       bool_key("coarse_grain.grid", false,
                "slot2d/box3d: also store full grids of the fields, (x, z) / (x, y, z), with "
                "image particles at the side walls or periodic sides (big: off by default)."),
-      real_key("coarse_grain.grid_spacing_over_d", 0.25, 0.0, 100.0, true, false, "",
+      real_key("coarse_grain.grid_spacing_over_d", 0.25, 1e-3, 100.0, false, false, "",
                "Node spacing of the full grid over d (laterally rounded so that cells tile the "
                "footprint)."),
       choice_key("coarse_grain.method", "direct", grid_method_names,

@@ -548,6 +548,22 @@ void read_snapshots(const io::File& f, const std::filesystem::path& run, const c
   }
 }
 
+// `tapdecay cg --set` may change only the coarse-graining (coarse_grain.*): every other key
+// describes how the stored trajectories were made, and changing it would mislabel them.
+void check_cg_overrides(const std::vector<std::string>& overrides) {
+  std::vector<std::string> problems;
+  for (const auto& o : overrides) {
+    std::string key = o.substr(0, o.find('='));
+    key.erase(0, key.find_first_not_of(" \t"));
+    key.erase(key.find_last_not_of(" \t") + 1);
+    if (!key.starts_with("coarse_grain."))
+      problems.push_back("--set " + core::format_value(core::Value{o}) +
+                         ": `tapdecay cg` may change only coarse_grain.* keys; '" + key +
+                         "' describes the stored run (rerun the case to change it)");
+  }
+  if (!problems.empty()) throw InputError(std::move(problems));
+}
+
 // Reads the run file's case (with the overrides), settings and snapshots into s.
 RunFileContext read_run_file(const std::filesystem::path& run,
                              const std::vector<std::string>& overrides, bool continuum,
@@ -597,9 +613,18 @@ CgFileResult coarse_grain_run_file(const std::filesystem::path& run,
   if (!std::filesystem::exists(run)) throw InputError({run.string() + ": no such file"});
   if (std::filesystem::exists(out) && std::filesystem::equivalent(run, out))
     throw InputError({"the output file must differ from the run file " + run.string()});
+  check_cg_overrides(overrides);
   CgFileResult result;
   CgSeries& s = result.series;
-  const RunFileContext ctx = read_run_file(run, overrides, continuum != nullptr, s);
+  RunFileContext ctx;
+  try {
+    ctx = read_run_file(run, overrides, continuum != nullptr, s);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // Not HDF5, truncated, or missing a dataset: bad input, not a failed computation.
+    throw InputError({run.string() + ": not a readable tapdecay run file (" + e.what() + ")"});
+  }
   coarse_grain_series(s);
   if (continuum)
     result.continuum = std::make_shared<ContinuumComparison>(

@@ -53,13 +53,14 @@ std::vector<KeySpec> case_keys() {
       choice_key("bsr.reconstruction", "muscl", reconstruction_names,
                  "Eulerian grid: piecewise-constant cells or minmod-limited linear "
                  "reconstruction."),
-      real_key("bsr.grid_height_over_d", 0.0, 0.0, 1e6, false, false, "d",
+      real_key("bsr.grid_height_over_d", 0.0, 0.0, 1e5, false, false, "d",
                "Eulerian grid height; 0: the column plus 1.5 times the apex of a launch at 2 "
                "v_peak."),
       choice_key("bsr.method", "bdf_band", method_names,
                  "CVODE method: BDF with a banded Jacobian, BDF with GMRES and a band "
                  "preconditioner, or Adams."),
-      real_key("bsr.rtol", 1e-6, 0.0, 1.0, true, true, "", "CVODE relative tolerance."),
+      real_key("bsr.rtol", 1e-6, 1e-15, 1.0, false, true, "",
+               "CVODE relative tolerance (from 1e-15, a few units of double round-off)."),
       real_key("bsr.atol", 1e-12, 0.0, 1.0, true, true, "", "CVODE absolute tolerance (m, m/s)."),
       real_key("bsr.relax_time", 0.05, 0.0, 1e3, true, false, "s",
                "Longest relaxation under gravity (with extra damping) before the tap."),

@@ -1,9 +1,42 @@
 #include "tapdecay/bsr/settings.hpp"
 
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
 #include "tapdecay/bsr/kernels.hpp"
+#include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
 
 namespace tapdecay::bsr {
+namespace {
+
+// An override lies within this factor of its default (derived from the contact keys): a model the
+// integrator can resolve in double precision. 0 is left to the kernel's own check (damping = 0 is
+// an elastic kernel).
+constexpr double kOverrideSpan = 1e6;
+
+void check_override_ranges(const KernelOverrides& overrides, const std::vector<ParameterInfo>& info,
+                           const char* key, std::vector<std::string>& problems) {
+  for (const auto& [name, value] : overrides) {
+    for (const auto& p : info) {
+      if (p.name != name || !(p.default_value > 0.0) || value == 0.0) continue;
+      const double lo = p.default_value / kOverrideSpan, hi = p.default_value * kOverrideSpan;
+      if (!(value >= lo && value <= hi)) {
+        char buf[320];
+        std::snprintf(buf, sizeof buf,
+                      "%s: %s = %.17g is out of range: allowed [%.6g, %.6g] %.*s (within a "
+                      "factor 1e6 of its default %.6g, derived from the contact keys)",
+                      key, name.c_str(), value, lo, hi, static_cast<int>(p.unit.size()),
+                      p.unit.data(), p.default_value);
+        problems.emplace_back(buf);
+      }
+    }
+  }
+}
+
+}  // namespace
 
 Material case_material(const core::Case& c) {
   const double d = c.real("particles.diameter");
@@ -16,6 +49,23 @@ BsrSettings case_settings(const core::Case& c) {
   s.kernel = c.string("bsr.kernel");
   s.kernel_overrides = parse_overrides(c.string("bsr.kernel_parameters"), "bsr.kernel_parameters");
   s.wall_overrides = parse_overrides(c.string("bsr.wall_parameters"), "bsr.wall_parameters");
+  {
+    const Material m = case_material(c);
+    std::vector<std::string> problems;
+    check_override_ranges(s.kernel_overrides, kernel_parameters(s.kernel, m),
+                          "bsr.kernel_parameters", problems);
+    check_override_ranges(s.wall_overrides, wall_parameters(m), "bsr.wall_parameters", problems);
+    if (auto it = s.wall_overrides.find("contact_distance");
+        it != s.wall_overrides.end() && !(it->second > 0.0)) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "bsr.wall_parameters: contact_distance = %g is out of range: allowed > 0 (with "
+                    "h_c = 0 the base never acts and the column falls through it)",
+                    it->second);
+      problems.emplace_back(buf);
+    }
+    if (!problems.empty()) throw InputError(std::move(problems));
+  }
   s.discretisation = parse_discretisation(c.string("bsr.discretisation"));
   s.reconstruction = parse_reconstruction(c.string("bsr.reconstruction"));
   {

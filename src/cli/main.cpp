@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include "tapdecay/app/keys.hpp"
+#include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/progress.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/app/sweep.hpp"
@@ -227,6 +228,7 @@ int cmd_cg(const std::string& run_file, std::string out, const std::vector<std::
 
 int cmd_check(const std::string& file, const std::vector<std::string>& sets) {
   const auto c = load(file, sets);
+  app::check_sweep_limits(c);
   for (const auto& w : app::validate_case(c.without_sweep()))
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf("%s", c.to_toml().c_str());

@@ -10,7 +10,8 @@ using namespace core;
 std::vector<KeySpec> scene_keys() {
   return {
       integer_key("scene.n_particles", 10, 1, 100000, "N, the number of particles."),
-      real_key("scene.gravity", 9.81, 0.0, 1000.0, true, false, "m/s^2", "g, along -z."),
+      real_key("scene.gravity", 9.81, 1e-3, 1000.0, false, false, "m/s^2",
+               "g, along -z; from 1e-4 g (a drop tower's residual) to 100 g."),
       // Multi-column scenes (scene.type = slot2d or box3d; column1d ignores these keys).
       real_key("scene.width_x_over_d", 10.0, 1.0, 10000.0, false, false, "",
                "L1/d, the box's width along x. With walls and L1, L2 < 2 d the box holds one "
@@ -21,16 +22,20 @@ std::vector<KeySpec> scene_keys() {
                  "Side walls at x = 0, L1 and y = 0, L2, or periodic in x and y (box3d; needs "
                  "L >= 3 (1 + skin) d)."),
 
-      real_key("particles.diameter", 0.005, 0.0, 1.0, true, false, "m", "d, sphere diameter."),
-      real_key("particles.density", 7850.0, 0.0, 1e5, true, false, "kg/m^3",
-               "Material density (steel)."),
+      real_key("particles.diameter", 0.005, 1e-6, 10.0, false, false, "m",
+               "d, sphere diameter (1 um powders to 10 m boulders; smaller values make m = rho pi "
+               "d^3/6 and E0 underflow)."),
+      real_key("particles.density", 7850.0, 1.0, 1e5, false, false, "kg/m^3",
+               "Material density (steel); from a light foam (1) to above osmium (2.3e4)."),
 
       real_key("contact.restitution", 0.98, 0.0, 1.0, true, false, "",
                "eps, particle-particle normal restitution (Eq. 3, 4)."),
       real_key_from("contact.wall_restitution", "contact.restitution", 0.0, 1.0, true, false, "",
                     "eps_w, particle-base restitution; defaults to contact.restitution."),
-      real_key("contact.contact_time", 1e-5, 0.0, 1.0, true, false, "s",
-               "t_c, the duration of every contact (Eq. 3, 4); the paper uses 1e-5."),
+      real_key("contact.contact_time", 1e-5, 1e-9, 1.0, false, false, "s",
+               "t_c, the duration of every contact (Eq. 3, 4); the paper uses 1e-5. From 1 ns "
+               "(stiffer than any solid contact at d = 1 um) to 1 s; shorter ones make k_n = m "
+               "(pi^2 + ln^2 eps)/t_c^2 overflow."),
       bool_key("contact.clip_attractive", false,
                "Clip the small attractive dashpot force at the end of a contact (the restitution "
                "formula assumes no clipping)."),
@@ -49,8 +54,9 @@ std::vector<KeySpec> scene_keys() {
 
 std::vector<KeySpec> integrator_keys() {
   return {
-      real_key("integrator.dt_over_tc", 0.02, 0.0, 1.0, true, false, "",
-               "dt/t_c; 0.02 is the paper's t_c/50."),
+      real_key("integrator.dt_over_tc", 0.02, 1e-4, 1.0, false, false, "",
+               "dt/t_c; 0.02 is the paper's t_c/50 (finer than t_c/10^4 changes nothing but the "
+               "run time)."),
       bool_key("integrator.skip_free_flight", true,
                "Jump exactly over contact-free intervals (exact ballistic flight)."),
       bool_key("integrator.allow_unstable", false,
@@ -69,7 +75,7 @@ std::vector<KeySpec> integrator_keys() {
       real_key("packing.relax_damping", 20.0, 0.0, 1e6, false, false, "1/s",
                "Viscous drag on every particle during the relaxation only (settles a deposited "
                "bed sooner; off during the tap)."),
-      real_key("neighbour.skin_over_d", 0.1, 0.0, 1.0, true, false, "",
+      real_key("neighbour.skin_over_d", 0.1, 1e-3, 1.0, false, false, "",
                "Verlet skin in units of d; the list is rebuilt when a particle has moved half of "
                "it."),
       integer_key("neighbour.sort_every", 20, 0, 1e6,

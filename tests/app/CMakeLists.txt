@@ -4,6 +4,11 @@ tapdecay_test(cli_test SOURCES test_cli.cpp LIBS tapdecay_app LABEL unit TIMEOUT
 target_compile_definitions(cli_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(cli_test tapdecay)
 
+# Hostile input: limits, --set, ranges, run names, cg input (src/app/limits.cpp, src/core/case.cpp).
+tapdecay_test(cli_input_test SOURCES test_input_limits.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300)
+target_compile_definitions(cli_input_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(cli_input_test tapdecay)
+
 tapdecay_test(app_bsr_engine_test SOURCES test_bsr_engine.cpp LIBS tapdecay_app LABEL physics)
 tapdecay_test(app_box3d_output_test SOURCES test_box3d_output.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 tapdecay_test(app_recipes_test SOURCES test_recipes.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300)
