@@ -129,8 +129,9 @@ void check_output_size(const core::Case& c, std::vector<std::string>& problems) 
   const OutputEstimate e = estimate_output(c);
   if (!(e.bytes() <= kMaxOutputGiB * kGiB)) {
     std::string msg = fmt::format(
-        "output.sample_interval = {:g} s with protocol.max_time = {:g} s (a run of at most {:.4g} "
-        "s: {:g} x the theory's rest time, or max_time): {:.3g} samples of {:g} bytes, an "
+        "output.sample_interval = {:g} s with protocol.max_time = {:g} s: an estimated run of "
+        "{:.4g} "
+        "s ({:g} x the theory's rest time, or max_time), {:.3g} samples of {:g} bytes, an "
         "estimated {:.3g} GiB of output (limit {:g} GiB); raise output.sample_interval or lower "
         "protocol.max_time",
         c.real("output.sample_interval"), c.real("protocol.max_time"), e.run_time,
