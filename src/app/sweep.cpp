@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/limits.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/io/files.hpp"
 #include "tapdecay/io/hdf5.hpp"
@@ -618,6 +619,7 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   SweepResult res;
   res.folder = sweep_folder(c);
   for (const auto& a : spec.axes) res.keys.push_back(a.key);
+  check_sweep_limits(c);  // limits.hpp: before the folder or any run exists
   const std::vector<PreparedRun> prepared = plan_runs(c, res);  // bad input: nothing written
   const std::unique_ptr<io::FolderLock> folder_lock = lock_folder(res.folder, options.wait);
 
