@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/bridge/record.hpp"
 #include "tapdecay/bsr/registry.hpp"
 #include "tapdecay/bsr/settings.hpp"
@@ -290,10 +291,10 @@ InputError named(const char* key, const InputError& e) {
 
 // Runs the prepared case's engine, its samples to `sink`; the writer (if any) is finished.
 core::TapResult run_engine(const PreparedRun& run, core::SampleSink* sink, SeriesWriter* writer,
-                           RunRecord& rec) {
+                           RunRecord& rec, const core::RunControl& control = {}) {
   if (run.continuum) {
     const bsr::BsrRun br =
-        bsr::find_kernel(run.bsr.kernel).run(run.bsr, run.material, *run.tap, sink);
+        bsr::find_kernel(run.bsr.kernel).run(run.bsr, run.material, *run.tap, sink, control);
     rec = make_record(run.c, br.result);
     add_continuum(rec, br);
     if (writer)
@@ -303,7 +304,7 @@ core::TapResult run_engine(const PreparedRun& run, core::SampleSink* sink, Serie
     return br.result;
   }
   dem::AnyScene scene = *run.scene;
-  const core::TapResult r = dem::run_dem(run.dem, scene, *run.tap, sink);
+  const core::TapResult r = dem::run_dem(run.dem, scene, *run.tap, sink, control);
   rec = make_record(run.c, r);
   rec.dt = run.dem.dt;
   if (writer) writer->finish();
@@ -361,13 +362,87 @@ RunRecord run_case(const core::Case& c, const RunOptions& options) {
   return run_case(prepare(c), options);
 }
 
+namespace {
+
+// Between the run file's writer and the progress sink: closed while a resumed run replays the
+// samples of its checkpoint, so that they are not reported again.
+class Gate final : public core::SampleSink {
+ public:
+  explicit Gate(core::SampleSink* next) : next_(next) {}
+  void sample(const core::Sample& s) override {
+    if (open && next_) next_->sample(s);
+  }
+  void progress(double t, double e, double thr) override {
+    if (open && next_) next_->progress(t, e, thr);
+  }
+  bool open = true;
+
+ private:
+  core::SampleSink* next_;
+};
+
+bool checkpointing(const RunOptions& o) {
+  return o.checkpoint_every > 0.0 || o.checkpoint_every_steps > 0;
+}
+
+std::filesystem::path checkpoint_file(const RunOptions& o) {
+  return o.checkpoint.empty() ? checkpoint_path(o.file) : o.checkpoint;
+}
+
+// Checkpoints and resume of a run (app/checkpoint.hpp): in front of `sink`, a recorder keeps every
+// sample for the checkpoints; a resumed run first replays its checkpoint's samples through it
+// (the gate closed), then continues the engine from the stored state.
+class RunCheckpoints {
+ public:
+  RunCheckpoints(const PreparedRun& run, const RunOptions& o, core::SampleSink* sink, Gate& gate)
+      : recorder_(sink) {
+    const std::string text = run.c.without_sweep().to_toml();
+    if (o.resume) {
+      if (o.resume->case_text != text)
+        throw InputError({"--resume: the checkpoint is of another case (case hash " +
+                          o.resume->case_hash + ", this case's " + case_hash(text) + ")"});
+      gate.open = false;
+      o.resume->samples.replay(recorder_);
+      gate.open = true;
+      control_.resume = &o.resume->state;
+    }
+    if (checkpointing(o)) {
+      Checkpoint base;
+      base.version = kVersion;
+      base.case_text = text;
+      base.case_hash = case_hash(text);
+      base.run_file = o.file.filename().string();
+      base.checkpoint_every = o.checkpoint_every;
+      // Protocol steps between clock checks: DEM steps are short, CVODE's long.
+      const std::int64_t steps = run.continuum ? 16 : 4096;
+      hook_.emplace(checkpoint_file(o), std::move(base), recorder_.log(), o.checkpoint_every, steps,
+                    o.checkpoint_every_steps, o.stop_after_checkpoints);
+      control_.hook = &*hook_;
+    }
+  }
+  core::SampleSink* sink() { return &recorder_; }
+  const core::RunControl& control() const { return control_; }
+
+ private:
+  RecordingSink recorder_;
+  std::optional<Checkpointer> hook_;
+  core::RunControl control_;
+};
+
+}  // namespace
+
 RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   auto seconds = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   RunRecord rec;
+  const bool checkpoints = checkpointing(options) || options.resume;
   if (options.file.empty()) {
+    if (checkpoints)
+      throw InputError(
+          {"checkpoints (--checkpoint-every, --resume) need a run file: "
+           "output.write_file = false"});
     run_engine(run, options.progress, nullptr, rec);
     rec.wall_time_s = seconds();
     return rec;
@@ -378,7 +453,8 @@ RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
     layout.contacts = !run.continuum;
     layout.trajectories = !run.continuum && run.dem.protocol.trajectories;
     layout.multi_column = !run.continuum && run.dem.scene_type != "column1d";
-    SeriesWriter writer(f, layout, options.progress);
+    Gate gate(options.progress);
+    SeriesWriter writer(f, layout, &gate);
     // The bridge: /coarse_grain when the case asks. The recorder needs z and v in every sample,
     // so the engine hands them out; /trajectories stays as the case says.
     std::optional<bridge::CgRecorder> cg;
@@ -391,11 +467,19 @@ RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
       cg.emplace(run.cg, run.dem.mass, *run.tap, &writer);
     }
     core::SampleSink* sink = cg ? static_cast<core::SampleSink*>(&*cg) : &writer;
-    const core::TapResult result = run_engine(*r, sink, &writer, rec);
+    std::optional<RunCheckpoints> ckpt;
+    if (checkpoints) sink = ckpt.emplace(run, options, sink, gate).sink();
+    const core::TapResult result =
+        run_engine(*r, sink, &writer, rec, ckpt ? ckpt->control() : core::RunControl{});
     if (cg) cg->finish(f);
     rec.wall_time_s = seconds();
     write_outcome(f, rec, result.rest_z, result.final_z, result.final_v);
   });
+  if (checkpoints) {
+    // The run is complete: its checkpoint is of no more use.
+    std::error_code ec;
+    std::filesystem::remove(checkpoint_file(options), ec);
+  }
   return rec;  // wall_time_s as stored in the file
 }
 

@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/theory/fit.hpp"
@@ -549,7 +550,7 @@ std::vector<PreparedRun> plan_runs(const core::Case& c, SweepResult& res) {
 // A run file of the same case is read back instead of running the point again (unless forced); a
 // failing run is recorded as failed, with its message, and does not stop the others.
 void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesystem::path& file,
-                  bool force) {
+                  bool force, double checkpoint_every = 0.0) {
   if (!force && std::filesystem::exists(file)) {
     try {
       if (read_case_text(file) == run.c.to_toml()) {
@@ -562,7 +563,15 @@ void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesyste
     }
   }
   try {
-    row.record = run_case(run, {file, nullptr});
+    // A point killed while it ran resumes from its checkpoint (app/checkpoint.hpp).
+    const auto from =
+        force ? std::nullopt
+              : matching_checkpoint(checkpoint_path(file), run.c.without_sweep().to_toml());
+    RunOptions o{file, nullptr};
+    o.checkpoint_every =
+        checkpoint_every > 0 ? checkpoint_every : (from ? from->checkpoint_every : 0);
+    o.resume = from ? &*from : nullptr;
+    row.record = run_case(run, o);
   } catch (const std::exception& e) {
     row.record = RunRecord{};
     row.record.status = "failed";
@@ -607,7 +616,8 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   auto worker = [&] {
     for (std::size_t i = next++; i < res.runs.size(); i = next++) {
       SweepRunRow& row = res.runs[i];
-      run_or_reuse(row, prepared[i], res.folder / row.file, options.force);
+      run_or_reuse(row, prepared[i], res.folder / row.file, options.force,
+                   options.checkpoint_every);
       const std::size_t k = ++finished;
       if (!options.quiet || row.record.status == "failed") {
         std::lock_guard<std::mutex> lock(print);

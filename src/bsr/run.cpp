@@ -30,7 +30,7 @@ class Collector final : public core::SampleSink {
 BsrResult run_bsr(const BsrSettings& s, const Material& material, const core::Waveform& tap) {
   BsrResult r;
   Collector collect(r);
-  const BsrRun run = find_kernel(s.kernel).run(s, material, tap, &collect);
+  const BsrRun run = find_kernel(s.kernel).run(s, material, tap, &collect, {});
   const core::TapResult& t = run.result;
   r.at_rest = t.at_rest;
   r.tau_r = t.tau_r;

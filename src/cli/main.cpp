@@ -1,6 +1,9 @@
 // tapdecay: the command-line interface.
 //   tapdecay run CASE.toml [--set key=value ...]      one run: HDF5 file + summary
+//     [--checkpoint-every S]                          checkpoints every S s of wall time
+//   tapdecay run --resume CHECKPOINT [CASE.toml]      a killed run continued from its checkpoint
 //   tapdecay sweep CASE.toml [--jobs N] [--force]     a sweep: run files + results table + fits
+//     [--checkpoint-every S]                          points checkpoint; a rerun resumes them
 //   tapdecay theory [CASE.toml] [--n LIST] [--json]   the paper's predictions for a case
 //   tapdecay fit TABLE.csv [--absolute-sigma]         Eq. 5 fitted to (n, tau, sigma) sets, JSON
 //   tapdecay check CASE.toml                          validate and print the resolved case
@@ -14,9 +17,11 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include <fmt/format.h>
 
+#include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/progress.hpp"
 #include "tapdecay/app/run.hpp"
@@ -39,20 +44,68 @@ core::Case load(const std::string& file, const std::vector<std::string>& sets) {
   return core::Case::from_file(file, sets);
 }
 
-int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool quiet) {
-  const core::Case c = load(file, sets);
-  if (!c.sweep().axes.empty())
+// --checkpoint-every and --resume of `run` (app/checkpoint.hpp, docs/output.md).
+struct CheckpointArgs {
+  double every = 0.0;  // s of wall time; 0: none (a resumed run keeps its checkpoint's)
+  std::string resume;  // a checkpoint file
+};
+
+void check_interval(double every) {
+  if (!(every >= 0.0 && every <= 1e9))
+    throw InputError({"--checkpoint-every = " + std::to_string(every) +
+                      ": allowed [0, 1e9] seconds of wall time (0: no checkpoints)"});
+}
+
+// The case of a run: the file with its --set, or the resumed checkpoint's, which a case file
+// given beside --resume must match.
+core::Case run_case_of(const std::string& file, const std::vector<std::string>& sets,
+                       const CheckpointArgs& ck, const std::optional<app::Checkpoint>& from) {
+  if (!from) {
+    if (file.empty()) throw InputError({"run: a case file is required (or --resume CHECKPOINT)"});
+    return load(file, sets).without_sweep();
+  }
+  if (file.empty()) {
+    if (!sets.empty())
+      throw InputError(
+          {"--set with --resume: the checkpoint's case is resumed as it was written "
+           "(give the case file too, unchanged, or no --set)"});
+    return core::Case::from_string(from->case_text, ck.resume);
+  }
+  core::Case c = load(file, sets).without_sweep();
+  if (c.to_toml() != from->case_text)
+    throw InputError({"--resume " + ck.resume + ": the checkpoint is of another case (case hash " +
+                      from->case_hash + ") than " + file + " (case hash " +
+                      app::case_hash(c.to_toml()) + ")"});
+  return c;
+}
+
+int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool quiet,
+            const CheckpointArgs& ck) {
+  check_interval(ck.every);
+  std::optional<app::Checkpoint> from;
+  if (!ck.resume.empty()) from = app::read_checkpoint(ck.resume);
+  if (!file.empty() && !load(file, sets).sweep().axes.empty())
     std::fprintf(stderr,
                  "note: %s has a [sweep.vary] section; `tapdecay run` ignores it "
                  "(use `tapdecay sweep`).\n",
                  file.c_str());
-  const core::Case one = c.without_sweep();
+  const core::Case one = run_case_of(file, sets, ck, from);
   const app::PreparedRun prepared = app::prepare(one);  // parsed and built once
   for (const auto& w : prepared.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressPrinter progress;
   app::RunOptions opt;
-  if (one.boolean("output.write_file")) opt.file = app::run_file_path(one);
+  if (from)
+    opt.file = std::filesystem::path(ck.resume).parent_path() / from->run_file;
+  else if (one.boolean("output.write_file"))
+    opt.file = app::run_file_path(one);
   opt.progress = quiet ? nullptr : &progress;
+  opt.checkpoint_every = ck.every > 0 ? ck.every : (from ? from->checkpoint_every : 0.0);
+  if (from) {
+    opt.resume = &*from;
+    opt.checkpoint = ck.resume;
+    std::fprintf(stderr, "resuming %s from t = %.6g s (%s)\n", opt.file.c_str(), from->time,
+                 ck.resume.c_str());
+  }
   const app::RunRecord r = app::run_case(prepared, opt);
   progress.done();
   if (!opt.file.empty()) {
@@ -66,14 +119,17 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
 }
 
 int cmd_sweep(const std::string& file, const std::vector<std::string>& sets, int jobs, bool force,
-              bool quiet) {
+              bool quiet, double checkpoint_every) {
+  check_interval(checkpoint_every);
   const core::Case c = load(file, sets);
   if (c.sweep().axes.empty())
     throw InputError({file + ": no [sweep.vary] section; nothing to sweep (see docs/cases.md)"});
   std::fprintf(stderr, "sweep %s: %zu points x %lld members -> %s\n", file.c_str(),
                c.sweep().point_count(), static_cast<long long>(c.sweep().ensemble),
                app::sweep_folder(c).c_str());
-  const app::SweepResult r = app::run_sweep(c, {jobs, quiet, force});
+  app::SweepOptions so{jobs, quiet, force};
+  so.checkpoint_every = checkpoint_every;
+  const app::SweepResult r = app::run_sweep(c, so);
   std::printf("%s", app::format_fits(r.fits).c_str());
   std::printf("%zu runs: %zu ran, %zu done before, %zu failed; wall time %.1f s\n", r.runs.size(),
               r.ran, r.reused, r.failed, r.wall_time_s);
@@ -239,6 +295,7 @@ struct Options {
   std::vector<std::string> sets;
   int jobs = 0;
   bool force = false, quiet = false, markdown = false;
+  CheckpointArgs checkpoint;
   double launch_factor = 0.0, packing_fraction = 0.0;
   bool theory_json = false, theory_eval = false, absolute_sigma = false;
   std::string fit_table;
@@ -268,9 +325,18 @@ CLI::App* add_case_subcommand(CLI::App& app, Options& o, const std::string& name
 }
 
 CLI::App* add_run(CLI::App& app, Options& o) {
-  auto* run = add_case_subcommand(app, o, "run",
-                                  "Run one case: relax, tap, measure tau_r; write an HDF5 file");
+  auto* run =
+      app.add_subcommand("run", "Run one case: relax, tap, measure tau_r; write an HDF5 file");
+  run->add_option("case", o.file, "Case file (TOML); optional with --resume")
+      ->check(CLI::ExistingFile);
+  add_set_option(run, o);
   run->add_flag("-q,--quiet", o.quiet, "No progress bar");
+  run->add_option("--checkpoint-every", o.checkpoint.every,
+                  "Write a checkpoint (NAME.checkpoint.h5 beside the run file) every S seconds of "
+                  "wall time; removed when the run completes");
+  run->add_option("--resume", o.checkpoint.resume,
+                  "Continue a run from its checkpoint file (the case is the checkpoint's)")
+      ->check(CLI::ExistingFile);
   return run;
 }
 
@@ -281,6 +347,9 @@ CLI::App* add_sweep(CLI::App& app, Options& o) {
       ->check(CLI::NonNegativeNumber);
   sweep->add_flag("--force", o.force, "Rerun points already done");
   sweep->add_flag("-q,--quiet", o.quiet, "No line per finished run");
+  sweep->add_option("--checkpoint-every", o.checkpoint.every,
+                    "Each running point checkpoints every S seconds of wall time "
+                    "(runs/NAME.checkpoint.h5); a rerun resumes the points that have one");
   return sweep;
 }
 
@@ -355,8 +424,8 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 
 // Runs the parsed subcommand; throws what the commands throw.
 int dispatch(const Subcommands& sub, Options& o) {
-  if (*sub.run) return cmd_run(o.file, o.sets, o.quiet);
-  if (*sub.sweep) return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet);
+  if (*sub.run) return cmd_run(o.file, o.sets, o.quiet, o.checkpoint);
+  if (*sub.sweep) return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet, o.checkpoint.every);
   if (*sub.theory)
     return cmd_theory(o.file, o.sets, o.n_list, o.launch_factor, o.packing_fraction, o.theory_json,
                       o.theory_eval);

@@ -151,8 +151,8 @@ TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink*
 }
 
 TapResult run_dem(const DemParameters& p, AnyScene& scene, const Waveform& tap,
-                  core::SampleSink* sink) {
-  return std::visit([&](auto& s) { return run_tap(s, tap, p.protocol, sink); }, scene);
+                  core::SampleSink* sink, const core::RunControl& control) {
+  return std::visit([&](auto& s) { return run_tap(s, tap, p.protocol, sink, control); }, scene);
 }
 
 }  // namespace tapdecay::dem

@@ -12,3 +12,4 @@ tapdecay_test(app_recipes_test SOURCES test_recipes.cpp LIBS tapdecay_app LABEL 
 add_test(NAME docs.generated COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regen-docs.sh --check)
 set_tests_properties(docs.generated PROPERTIES LABELS unit
   ENVIRONMENT "TAPDECAY=$<TARGET_FILE:tapdecay>")
+tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)

@@ -38,9 +38,22 @@ PreparedRun prepare(const core::Case& c);
 // Checks a case before it runs (the engine's own cross-checks) and returns its warnings.
 std::vector<std::string> validate_case(const core::Case& c);
 
+struct Checkpoint;  // app/checkpoint.hpp
+
 struct RunOptions {
   std::filesystem::path file;            // run file to write; empty: no file
   core::SampleSink* progress = nullptr;  // forwarded samples and progress reports
+  // Checkpoints of the tap (app/checkpoint.hpp, docs/output.md; need `file`): every
+  // checkpoint_every seconds of wall time to `checkpoint` (empty: checkpoint_path(file)), which is
+  // removed when the run completes.
+  double checkpoint_every = 0.0;
+  std::filesystem::path checkpoint{};
+  // Continue the tap from this checkpoint instead of starting it; it must be of the run's case.
+  const Checkpoint* resume = nullptr;
+  // Test hooks: a checkpoint every this many protocol steps instead of by the clock, and the run
+  // ended by CheckpointStop after this many checkpoints (as if killed).
+  std::int64_t checkpoint_every_steps = 0;
+  int stop_after_checkpoints = 0;
 };
 
 // Runs the case (without its sweep section). Writes the run file atomically: to FILE.part, renamed

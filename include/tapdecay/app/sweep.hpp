@@ -20,6 +20,9 @@ struct SweepOptions {
   int jobs = 0;        // 0: the case's sweep.jobs, then all cores
   bool quiet = false;  // no line per run
   bool force = false;  // rerun points already done
+  // Each running point checkpoints every this many seconds of wall time (0: never); a point with
+  // a checkpoint of its case resumes from it (app/checkpoint.hpp).
+  double checkpoint_every = 0.0;
 };
 
 struct SweepRunRow {

@@ -156,6 +156,61 @@ class BsrEngine {
     }
   }
 
+  // Checkpoints (core::CheckpointableEngine): the state vector, the protocol's segment, the Eq. 17
+  // budget so far, the statistics and the grid's frame. CVODE's own history (order, step size,
+  // Nordsieck array) is not kept: restore() restarts CVODE from the saved state, as at the end of
+  // the tap, so a resumed run agrees with an uninterrupted one to the tolerances (docs/output.md).
+  void save(core::Snapshot& s) const {
+    const std::string p = "engine.";
+    s.put(p + "y", y_);
+    s.put(p + "rest_base", std::vector<double>{rest_base_.position, rest_base_.velocity,
+                                               rest_base_.acceleration, rest_base_.time});
+    s.put(p + "rest_energies", energies_vector(rest_));
+    s.put(p + "now_energies", energies_vector(now_));
+    s.put(p + "state",
+          std::vector<double>{state_.time, state_.energy, state_.kinetic_absolute, state_.v_cm});
+    s.put(p + "state_base_contact", state_.base_contact);
+    s.put(p + "reals",
+          std::vector<double>{relax_t_, t_, e0_, z_cm_, work_, e_start_, residual_, mass_lost_});
+    s.put(p + "budget", budget_), s.put(p + "first", first_), s.put(p + "segment", segment_);
+    s.put(p + "segment_ends", segment_ends_), s.put(p + "segment_index", segment_index_);
+    s.put(p + "band", std::vector<std::int64_t>{opt_.upper_band, opt_.lower_band});
+    CvodeStats tap = tap_stats_;
+    if (cv_ && !segment_closed_) add(tap, cv_->stats());
+    s.put(p + "tap_stats", stats_vector(tap));
+    s.put(p + "relax_stats", stats_vector(relax_stats_));
+    model_.save(s);
+  }
+  void restore(const core::Snapshot& s, const core::Waveform& tap) {
+    const std::string p = "engine.";
+    tap_ = &tap;
+    const std::size_t n = model_.initial_state().size();
+    std::vector<double> rb, re, ne, st, reals;
+    std::vector<std::int64_t> band, ts, rs;
+    s.get(p + "y", y_), s.get(p + "rest_base", rb), s.get(p + "rest_energies", re);
+    s.get(p + "now_energies", ne), s.get(p + "state", st), s.get(p + "reals", reals);
+    s.get(p + "band", band), s.get(p + "tap_stats", ts), s.get(p + "relax_stats", rs);
+    if (y_.size() != n || rb.size() != 4 || re.size() != 4 || ne.size() != 4 || st.size() != 4 ||
+        reals.size() != 8 || band.size() != 2 || ts.size() != 6 || rs.size() != 6)
+      throw InputError({"checkpoint: the continuum engine's state has the wrong size"});
+    rest_base_ = {rb[0], rb[1], rb[2], rb[3]};
+    rest_ = {re[0], re[1], re[2], re[3]};
+    now_ = {ne[0], ne[1], ne[2], ne[3]};
+    state_ = {st[0], st[1], st[2], true, st[3]};
+    s.get(p + "state_base_contact", state_.base_contact);
+    relax_t_ = reals[0], t_ = reals[1], e0_ = reals[2], z_cm_ = reals[3], work_ = reals[4];
+    e_start_ = reals[5], residual_ = reals[6], mass_lost_ = reals[7];
+    s.get(p + "budget", budget_), s.get(p + "first", first_), s.get(p + "segment", segment_);
+    s.get(p + "segment_ends", segment_ends_), s.get(p + "segment_index", segment_index_);
+    if (segment_ends_.empty() || segment_index_ >= segment_ends_.size())
+      throw InputError({"checkpoint: the continuum engine's segment is out of range"});
+    opt_.upper_band = band[0], opt_.lower_band = band[1];
+    tap_stats_ = from_stats_vector(ts), relax_stats_ = from_stats_vector(rs);
+    model_.restore(s);
+    scratch_.resize(y_.size());
+    start_segment();
+  }
+
   void finish(core::TapResult& r) {
     if (cv_ && !segment_closed_) close_segment();
     r.dissipated_work = budget_ ? work_ : std::nan("");
@@ -175,6 +230,19 @@ class BsrEngine {
  private:
   static SolverError failure(const std::string& phase, const SolverError& e) {
     return SolverError("bsr " + phase + ": " + e.what(), e.flag());
+  }
+  static std::vector<double> energies_vector(const NodeEnergies& e) {
+    return {e.kinetic, e.gravitational, e.interaction, e.wall};
+  }
+  static std::vector<std::int64_t> stats_vector(const CvodeStats& st) {
+    return {st.steps,           st.rhs_evals,    st.jac_evals,
+            st.nonlinear_iters, st.linear_iters, st.error_test_fails};
+  }
+  static CvodeStats from_stats_vector(const std::vector<std::int64_t>& v) {
+    CvodeStats st;
+    st.steps = v[0], st.rhs_evals = v[1], st.jac_evals = v[2];
+    st.nonlinear_iters = v[3], st.linear_iters = v[4], st.error_test_fails = v[5];
+    return st;
   }
   // The base during the tap (segment 0) and after it (segment 1); at the tap's end both are valid.
   BaseMotion base_in(int segment, double t) const {

@@ -18,6 +18,7 @@
 #include "tapdecay/bsr/lagrangian_impl.hpp"
 #include "tapdecay/bsr/settings.hpp"
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/core/snapshot.hpp"
 #include "tapdecay/core/tap.hpp"
 
 namespace tapdecay::bsr {
@@ -111,7 +112,9 @@ class LagrangianModel {
   }
   double z_cm(BaseMotion, std::span<const double> y) const { return mean(y, 0); }
   double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
-  // The lab frame throughout.
+  // The lab frame throughout: no state of its own for a checkpoint.
+  void save(core::Snapshot&) const {}
+  void restore(const core::Snapshot&) {}
   void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
   bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
   double grid_position(BaseMotion) const { return 0.0; }
@@ -275,6 +278,18 @@ class EulerianModel {
   }
   // The lab height of the grid's z = 0, m.
   double grid_position(BaseMotion b) const { return frame(b).position; }
+  // The frame's state, for a checkpoint (core/snapshot.hpp).
+  void save(core::Snapshot& s) const {
+    s.put("model.flight_active", flight_.active);
+    s.put("model.frame",
+          std::vector<double>{flight_.start, flight_.position, flight_.velocity, wall_offset_});
+  }
+  void restore(const core::Snapshot& s) {
+    std::vector<double> f;
+    s.get("model.flight_active", flight_.active), s.get("model.frame", f);
+    if (f.size() != 4) throw InputError({"checkpoint: the Eulerian frame has the wrong size"});
+    flight_.start = f[0], flight_.position = f[1], flight_.velocity = f[2], wall_offset_ = f[3];
+  }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   // Mass leaves only through the grid's top; the fraction that has.
   double mass_lost(std::span<const double> y) const { return 1.0 - col_.total_mass(y) / mass_; }

@@ -28,8 +28,9 @@ struct KernelEntry {
   std::function<std::vector<ParameterInfo>(const Material&)> parameters;
   // Throws InputError for an invalid parameter or override.
   std::function<void(const Material&, const KernelOverrides&)> validate;
+  // control: checkpoints and resume (core/protocol.hpp); {} for a plain run.
   std::function<BsrRun(const BsrSettings&, const Material&, const core::Waveform&,
-                       core::SampleSink*)>
+                       core::SampleSink*, const core::RunControl&)>
       run;
 };
 
@@ -46,10 +47,10 @@ inline core::ProtocolSettings protocol_settings(const BsrSettings& s) {
 
 template <class Model>
 BsrRun run_engine(Model model, const BsrSettings& s, const Material& mat, const core::Waveform& tap,
-                  core::SampleSink* sink) {
+                  core::SampleSink* sink, const core::RunControl& control = {}) {
   BsrEngine<Model> engine(std::move(model), s, mat);
   BsrRun out;
-  out.result = core::run_protocol(engine, tap, protocol_settings(s), sink);
+  out.result = core::run_protocol(engine, tap, protocol_settings(s), sink, control);
   out.relax_stats = engine.relax_stats();
   out.tap_stats = engine.tap_stats();
   out.cell_width = engine.cell_width();
@@ -80,11 +81,11 @@ KernelEntry kernel_entry() {
   e.parameters = &parameter_info<K>;
   e.validate = [](const Material& m, const KernelOverrides& o) { (void)make_kernel_of<K>(m, o); };
   e.run = [](const BsrSettings& s, const Material& m, const core::Waveform& tap,
-             core::SampleSink* sink) {
+             core::SampleSink* sink, const core::RunControl& control) {
     const K k = make_kernel_of<K>(m, s.kernel_overrides);
     if (s.discretisation == Discretisation::eulerian)
-      return run_engine(EulerianModel<K>(k, s, m, tap), s, m, tap, sink);
-    return run_engine(LagrangianModel<K>(k, s, m), s, m, tap, sink);
+      return run_engine(EulerianModel<K>(k, s, m, tap), s, m, tap, sink, control);
+    return run_engine(LagrangianModel<K>(k, s, m), s, m, tap, sink, control);
   };
   return e;
 }

@@ -7,14 +7,18 @@
 // `TapEngine` below. docs/model.md defines E(t), E0 and tau_r.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
+#include "tapdecay/core/error.hpp"
 #include "tapdecay/core/rest.hpp"
+#include "tapdecay/core/snapshot.hpp"
 #include "tapdecay/core/tap.hpp"
 
 namespace tapdecay::core {
@@ -101,6 +105,48 @@ struct TapResult {
   std::vector<double> rest_z, final_z, final_v;
 };
 
+// Checkpoints of the tap (app/checkpoint.hpp): the protocol asks due() every interval() of its
+// steps (a cheap check, like the progress reports) and, when due, hands the whole state to write()
+// at a step boundary. write() may throw to end the run (the tests' stop after a checkpoint).
+class CheckpointHook {
+ public:
+  virtual ~CheckpointHook() = default;
+  virtual std::int64_t interval() const { return 4096; }
+  virtual bool due() = 0;
+  virtual void write(const Snapshot& state) = 0;
+};
+
+// How a run is driven beyond its settings: checkpoints to `hook`, or the tap continued from
+// `resume` (a Snapshot a hook was given) instead of relaxing and starting it.
+struct RunControl {
+  CheckpointHook* hook = nullptr;
+  const Snapshot* resume = nullptr;
+};
+
+// The protocol's result so far, for a checkpoint.
+inline void save_result(Snapshot& s, const TapResult& r) {
+  const std::string p = "result.";
+  s.put(p + "at_rest", r.at_rest), s.put(p + "tau_r", r.tau_r), s.put(p + "e0", r.e0);
+  s.put(p + "e_max", r.e_max), s.put(p + "t_e_max", r.t_e_max), s.put(p + "v_peak", r.v_peak);
+  s.put(p + "launch_velocity", r.launch_velocity), s.put(p + "launch_time", r.launch_time);
+  s.put(p + "final_rest_energy", r.final_rest_energy), s.put(p + "final_time", r.final_time);
+  s.put(p + "relax_converged", r.relax_converged), s.put(p + "relax_steps", r.relax_steps);
+  s.put(p + "relax_time", r.relax_time), s.put(p + "rest_kinetic", r.rest_kinetic);
+  s.put(p + "rest_elastic", r.rest_elastic), s.put(p + "relaxed_height", r.relaxed_height);
+  s.put(p + "rest_energy", r.rest_energy), s.put(p + "rest_z", r.rest_z);
+}
+inline void restore_result(const Snapshot& s, TapResult& r) {
+  const std::string p = "result.";
+  s.get(p + "at_rest", r.at_rest), s.get(p + "tau_r", r.tau_r), s.get(p + "e0", r.e0);
+  s.get(p + "e_max", r.e_max), s.get(p + "t_e_max", r.t_e_max), s.get(p + "v_peak", r.v_peak);
+  s.get(p + "launch_velocity", r.launch_velocity), s.get(p + "launch_time", r.launch_time);
+  s.get(p + "final_rest_energy", r.final_rest_energy), s.get(p + "final_time", r.final_time);
+  s.get(p + "relax_converged", r.relax_converged), s.get(p + "relax_steps", r.relax_steps);
+  s.get(p + "relax_time", r.relax_time), s.get(p + "rest_kinetic", r.rest_kinetic);
+  s.get(p + "rest_elastic", r.rest_elastic), s.get(p + "relaxed_height", r.relaxed_height);
+  s.get(p + "rest_energy", r.rest_energy), s.get(p + "rest_z", r.rest_z);
+}
+
 // The state after a step, relative to the rest state.
 struct EngineState {
   double time = 0.0;
@@ -142,14 +188,35 @@ concept TapEngine = requires(E e, const E ce, const Waveform& w, Advance& a, Sam
   e.finish(r);
 };
 
+// An engine whose state can be checkpointed: save() everything that influences later steps,
+// restore() it into an engine built from the same case (the waveform is the run's).
+template <class E>
+concept CheckpointableEngine = requires(E e, const E ce, Snapshot& s, const Snapshot& cs,
+                                        const Waveform& w) {
+  ce.save(s);
+  e.restore(cs, w);
+};
+
 template <TapEngine Engine>
 class TapProtocol {
  public:
   TapProtocol(Engine& engine, const Waveform& tap, const ProtocolSettings& s, SampleSink* sink)
       : e_(engine), tap_(tap), s_(s), sink_(sink) {}
 
-  TapResult run() {
-    relax();
+  TapResult run(const RunControl& control = {}) {
+    hook_ = control.hook;
+    if (hook_ || control.resume) {
+      if constexpr (!CheckpointableEngine<Engine>)
+        throw InputError(
+            {"checkpoints: this engine cannot save its state (--checkpoint-every, "
+             "--resume)"});
+    }
+    if (control.resume) {
+      restore(*control.resume);
+    } else {
+      relax();
+      begin_tap();
+    }
     follow_tap();
     e_.finish(r_);
     return r_;
@@ -232,7 +299,7 @@ class TapProtocol {
     }
   }
 
-  void follow_tap() {
+  void begin_tap() {
     r_.v_peak = tap_.peak_velocity();
     r_.e0 = 0.5 * e_.total_mass() * r_.v_peak * r_.v_peak;
     threshold_ = s_.rest_threshold * r_.e0;
@@ -242,10 +309,20 @@ class TapProtocol {
     last_report_ = clock::now();
     e_.tap_begin(tap_, r_);
     // t = 0 is observed like every later step: the bed rests on the base.
-    EngineState st = e_.state();
-    r_.at_rest = observe(st, t_end);
+    r_.at_rest = observe(e_.state(), t_end);
+  }
+
+  void follow_tap() {
+    const double t_end = tap_.end_time();
+    const std::int64_t every = hook_ ? std::max<std::int64_t>(1, hook_->interval()) : 0;
+    EngineState st;
     Advance a;
     while (!r_.at_rest) {
+      // At a step boundary: nothing of the loop's own lives across it.
+      if (hook_ && ++since_checkpoint_ >= every) {
+        since_checkpoint_ = 0;
+        if (hook_->due()) checkpoint();
+      }
       e_.end_of_step();
       if (!e_.advance(a)) break;
       if (a.jump) {
@@ -260,6 +337,35 @@ class TapProtocol {
     r_.final_time = e_.time();
   }
 
+  // Everything the loop carries from one step to the next, with the engine's state.
+  void checkpoint() {
+    if constexpr (CheckpointableEngine<Engine>) {
+      Snapshot s;
+      save_result(s, r_);
+      const std::string p = "protocol.";
+      s.put(p + "threshold", threshold_), s.put(p + "next_sample", next_sample_);
+      s.put(p + "base_contact", base_contact_), s.put(p + "armed", armed_);
+      s.put(p + "launched", launched_), s.put(p + "rest_moves", rest_moves_);
+      s.put(p + "time", e_.time());
+      settled_.save(s, "protocol.settled.");
+      e_.save(s);
+      hook_->write(s);
+    }
+  }
+  void restore(const Snapshot& s) {
+    if constexpr (CheckpointableEngine<Engine>) {
+      restore_result(s, r_);
+      const std::string p = "protocol.";
+      s.get(p + "threshold", threshold_), s.get(p + "next_sample", next_sample_);
+      s.get(p + "base_contact", base_contact_), s.get(p + "armed", armed_);
+      s.get(p + "launched", launched_), s.get(p + "rest_moves", rest_moves_);
+      settled_ = SettledRest(threshold_, s_.settle_kinetic_fraction, s_.settle_window);
+      settled_.restore(s, "protocol.settled.");
+      e_.restore(s, tap_);
+      last_report_ = clock::now();
+    }
+  }
+
   Engine& e_;
   const Waveform& tap_;
   ProtocolSettings s_;
@@ -270,13 +376,15 @@ class TapProtocol {
   SettledRest settled_{0.0, 0.0, 0.0};
   clock::time_point last_report_;
   std::int64_t since_clock_ = 0;
+  CheckpointHook* hook_ = nullptr;
+  std::int64_t since_checkpoint_ = 0;
 };
 
 // Relaxation and tap of any engine.
 template <TapEngine Engine>
 TapResult run_protocol(Engine& engine, const Waveform& tap, const ProtocolSettings& s,
-                       SampleSink* sink = nullptr) {
-  return TapProtocol<Engine>(engine, tap, s, sink).run();
+                       SampleSink* sink = nullptr, const RunControl& control = {}) {
+  return TapProtocol<Engine>(engine, tap, s, sink).run(control);
 }
 
 }  // namespace tapdecay::core

@@ -6,8 +6,11 @@
 #pragma once
 
 #include <limits>
+#include <string>
 #include <utility>
 #include <vector>
+
+#include "tapdecay/core/snapshot.hpp"
 
 namespace tapdecay::core {
 
@@ -43,6 +46,29 @@ class SettledRest {
   }
   double tau_r() const { return tau_r_; }
   double final_energy() const { return final_energy_; }
+
+  // For a checkpoint (core/snapshot.hpp): the lows and the quiet window so far.
+  void save(Snapshot& s, const std::string& prefix) const {
+    std::vector<double> t, e;
+    for (const auto& [tl, el] : lows_) t.push_back(tl), e.push_back(el);
+    s.put(prefix + "lows_time", t);
+    s.put(prefix + "lows_energy", e);
+    s.put(prefix + "low_energy", low_energy_);
+    s.put(prefix + "quiet_since", quiet_since_);
+    s.put(prefix + "tau_r", tau_r_);
+    s.put(prefix + "final_energy", final_energy_);
+  }
+  void restore(const Snapshot& s, const std::string& prefix) {
+    std::vector<double> t, e;
+    s.get(prefix + "lows_time", t);
+    s.get(prefix + "lows_energy", e);
+    lows_.clear();
+    for (std::size_t k = 0; k < t.size() && k < e.size(); ++k) lows_.emplace_back(t[k], e[k]);
+    s.get(prefix + "low_energy", low_energy_);
+    s.get(prefix + "quiet_since", quiet_since_);
+    s.get(prefix + "tau_r", tau_r_);
+    s.get(prefix + "final_energy", final_energy_);
+  }
 
  private:
   double threshold_, kinetic_limit_, window_;

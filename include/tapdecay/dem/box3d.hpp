@@ -26,6 +26,7 @@
 #include <type_traits>
 
 #include "tapdecay/core/physics.hpp"
+#include "tapdecay/core/snapshot.hpp"
 #include "tapdecay/dem/box3d/chunks.hpp"
 #include "tapdecay/dem/contact.hpp"
 #include "tapdecay/dem/linear_spring_dashpot.hpp"
@@ -138,7 +139,13 @@ class BoxScene {
   // Number of pair contacts holding a non-zero tangential spring.
   int pairs_with_history() const;
 
+  // A checkpoint's state (box3d/checkpoint.hpp): restore() into a scene built from the same spec.
+  void save(core::Snapshot& s) const;
+  void restore(const core::Snapshot& s);
+
  private:
+  template <class Self, class F>
+  static void for_each_state(Self& self, F&& f);
   using ChunkSweep = box3d_detail::ChunkSweep;
   using Load = box3d_detail::Load;
   struct Open;  // a contact open at the last list build (broad_phase.hpp)

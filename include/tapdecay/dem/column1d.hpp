@@ -11,7 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
+#include "tapdecay/core/snapshot.hpp"
 #include "tapdecay/dem/contact.hpp"
 #include "tapdecay/dem/linear_spring_dashpot.hpp"
 #include "tapdecay/dem/scene.hpp"
@@ -88,6 +90,20 @@ class ColumnScene {
   const std::vector<double>& z() const { return z_; }
   const std::vector<double>& v() const { return v_; }
   const std::vector<double>& a() const { return a_; }
+
+  // A checkpoint's state (core/snapshot.hpp): positions, velocities, the accelerations of the last
+  // force evaluation and the contact states (new collisions are counted against them).
+  void save(core::Snapshot& s) const {
+    s.put("scene.z", z_), s.put("scene.v", v_), s.put("scene.a", a_);
+    s.put("scene.touching", touching_);
+  }
+  void restore(const core::Snapshot& s) {
+    const std::size_t n = z_.size();
+    s.get("scene.z", z_), s.get("scene.v", v_), s.get("scene.a", a_);
+    s.get("scene.touching", touching_);
+    if (z_.size() != n || v_.size() != n || a_.size() != n || touching_.size() != n)
+      throw InputError({"checkpoint: the column's state is of another size"});
+  }
 
  private:
   std::vector<double> z_, v_, a_;

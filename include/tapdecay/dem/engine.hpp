@@ -194,6 +194,55 @@ class DemEngine {
     }
   }
 
+  // Checkpoints (core::CheckpointableEngine): the loop's sums, counters and the jump planner's
+  // state, then the scene's (every member that influences later steps). Only scenes that can
+  // save their state make the engine checkpointable.
+  void save(core::Snapshot& s) const requires requires(const Scene& x, core::Snapshot& y) {
+    x.save(y);
+  }
+  {
+    const std::string p = "engine.";
+    s.put(p + "elastic_energy", c_.elastic_energy), s.put(p + "active", c_.active);
+    s.put(p + "new_pair", c_.new_pair), s.put(p + "new_wall", c_.new_wall);
+    s.put(p + "base_contact", c_.base_contact), s.put(p + "max_overlap", c_.max_overlap);
+    s.put(p + "max_overlap_index", c_.max_overlap_index);
+    s.put(p + "energy", std::vector<double>{e_.kinetic, e_.gravitational, e_.elastic});
+    s.put(p + "sums", std::vector<double>{sum_v2_, sum_z_, sum_v_});
+    s.put(p + "rest", std::vector<double>{rest_kinetic_, rest_elastic_, rest_sum_z_});
+    s.put(p + "times", std::vector<double>{t_, t_end_, base_rest_});
+    s.put(p + "counters", std::vector<std::int64_t>{relax_steps_, relax_max_steps_, step_index_,
+                                                    max_step_, jump_, steps_taken_, contact_steps_,
+                                                    skips_, collisions_pp_, collisions_pw_});
+    s_.save(s);
+  }
+  void restore(const core::Snapshot& s, const Waveform& tap) requires
+      requires(Scene& x, const core::Snapshot& y) {
+    x.restore(y);
+  }
+  {
+    const std::string p = "engine.";
+    tap_ = &tap;
+    s.get(p + "elastic_energy", c_.elastic_energy), s.get(p + "active", c_.active);
+    s.get(p + "new_pair", c_.new_pair), s.get(p + "new_wall", c_.new_wall);
+    s.get(p + "base_contact", c_.base_contact), s.get(p + "max_overlap", c_.max_overlap);
+    s.get(p + "max_overlap_index", c_.max_overlap_index);
+    std::vector<double> e, sums, rest, times;
+    std::vector<std::int64_t> n;
+    s.get(p + "energy", e), s.get(p + "sums", sums), s.get(p + "rest", rest);
+    s.get(p + "times", times), s.get(p + "counters", n);
+    if (e.size() != 3 || sums.size() != 3 || rest.size() != 3 || times.size() != 3 ||
+        n.size() != 10)
+      throw InputError({"checkpoint: the DEM engine's state has the wrong size"});
+    e_ = {e[0], e[1], e[2]};
+    sum_v2_ = sums[0], sum_z_ = sums[1], sum_v_ = sums[2];
+    rest_kinetic_ = rest[0], rest_elastic_ = rest[1], rest_sum_z_ = rest[2];
+    t_ = times[0], t_end_ = times[1], base_rest_ = times[2];
+    relax_steps_ = n[0], relax_max_steps_ = n[1], step_index_ = n[2], max_step_ = n[3];
+    jump_ = n[4], steps_taken_ = n[5], contact_steps_ = n[6], skips_ = n[7];
+    collisions_pp_ = n[8], collisions_pw_ = n[9];
+    s_.restore(s);
+  }
+
   void finish(TapResult& r) const {
     r.collisions_pp = collisions_pp_;
     r.collisions_pw = collisions_pw_;
@@ -276,9 +325,9 @@ class DemEngine {
 
 template <class Scene>
 TapResult run_tap(Scene& scene, const Waveform& tap, const Protocol& p,
-                  core::SampleSink* obs = nullptr) {
+                  core::SampleSink* obs = nullptr, const core::RunControl& control = {}) {
   DemEngine<Scene> engine(scene, p);
-  return core::run_protocol(engine, tap, p.common(), obs);
+  return core::run_protocol(engine, tap, p.common(), obs, control);
 }
 
 }  // namespace tapdecay::dem

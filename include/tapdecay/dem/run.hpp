@@ -50,6 +50,6 @@ TapResult run_dem(const DemParameters& p, core::SampleSink* observer = nullptr);
 TapResult run_dem(const DemParameters& p, const Waveform& tap, core::SampleSink* sink);
 // On a scene made by make_scene(p) (or dem_parameters(c, &scene)).
 TapResult run_dem(const DemParameters& p, AnyScene& scene, const Waveform& tap,
-                  core::SampleSink* sink);
+                  core::SampleSink* sink, const core::RunControl& control = {});
 
 }  // namespace tapdecay::dem
