@@ -572,6 +572,8 @@ void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesyste
         checkpoint_every > 0 ? checkpoint_every : (from ? from->checkpoint_every : 0);
     o.resume = from ? &*from : nullptr;
     row.record = run_case(run, o);
+    std::error_code ec;  // a checkpoint of another case is of no use once the point is done
+    std::filesystem::remove(checkpoint_path(file), ec);
   } catch (const std::exception& e) {
     row.record = RunRecord{};
     row.record.status = "failed";

@@ -13,3 +13,5 @@ add_test(NAME docs.generated COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/regen-do
 set_tests_properties(docs.generated PROPERTIES LABELS unit
   ENVIRONMENT "TAPDECAY=$<TARGET_FILE:tapdecay>")
 tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
+target_compile_definitions(app_checkpoint_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(app_checkpoint_test tapdecay)

@@ -5,13 +5,16 @@
 // tolerance docs/output.md states (CVODE restarts).
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 #include <string>
@@ -19,6 +22,7 @@
 
 #include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/app/run.hpp"
+#include "tapdecay/app/sweep.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/io/hdf5.hpp"
 #include "tapdecay/version.hpp"
@@ -267,6 +271,110 @@ TEST_F(Checkpoints, ContinuumResumesWithinTheStatedTolerance) {
       EXPECT_LT(d.energy, g.energy_tol) << g.name;
     }
   }
+}
+
+}  // namespace
+}  // namespace tapdecay::app
+
+namespace tapdecay::app {
+namespace {
+
+// A sweep rerun resumes a point from its checkpoint: a point's checkpoint, marked (its E_max set
+// to 123 J, which the run cannot reach), is taken up by the rerun, and removed when the point
+// completes; a point whose checkpoint is of another case runs from the start.
+TEST_F(Checkpoints, SweepResumesARunningPointFromItsCheckpoint) {
+  const core::Case c = core::Case::from_string(
+      "[scene]\nn_particles = 2\n[contact]\nrestitution = 0.8\n[output]\ndirectory = \"" +
+          dir_.string() +
+          "\"\nsample_interval = 1e-3\n[sweep.vary]\n\"tap.frequency\" = [30.0, "
+          "35.0]\n",
+      "sw.toml");
+  const SweepResult first = run_sweep(c, {1, true, false});
+  ASSERT_EQ(first.ran, 2u);
+  const fs::path p0 = first.folder / first.runs[0].file, p1 = first.folder / first.runs[1].file;
+  const core::Case point = core::Case::from_string(read_case_text(p0), "point");
+  RunOptions o{dir_ / "scratch.h5", nullptr};
+  o.checkpoint = checkpoint_path(p0);
+  o.checkpoint_every_steps = 5000;
+  o.stop_after_checkpoints = 1;
+  EXPECT_THROW((void)run_case(point, o), CheckpointStop);
+  Checkpoint ck = read_checkpoint(checkpoint_path(p0));
+  ck.state.reals["result.e_max"] = {123.0};
+  write_checkpoint(checkpoint_path(p0), ck);
+  write_checkpoint(checkpoint_path(p1), ck);  // point 0's: of another case for point 1
+  fs::remove(p0), fs::remove(p1);
+
+  const SweepResult again = run_sweep(c, {1, true, false});
+  EXPECT_EQ(again.failed, 0u);
+  EXPECT_EQ(again.runs[0].record.e_max, 123.0);  // resumed from the marked state
+  EXPECT_NE(again.runs[1].record.e_max, 123.0);  // ran from the start
+  EXPECT_EQ(again.runs[1].record.e_max, first.runs[1].record.e_max);
+  EXPECT_FALSE(fs::exists(checkpoint_path(p0)));
+  EXPECT_FALSE(fs::exists(checkpoint_path(p1)));
+}
+
+TEST_F(Checkpoints, RefusesACheckpointOfAnotherVersionOrCase) {
+  const core::Case c = core::Case::from_string("", "t", {"scene.n_particles=4"});
+  RunOptions o{b_ = dir_ / "b.h5", nullptr};
+  o.checkpoint_every_steps = 100;
+  o.stop_after_checkpoints = 1;
+  EXPECT_THROW((void)run_case(c, o), CheckpointStop);
+  const fs::path ck = checkpoint_path(b_);
+  Checkpoint from = read_checkpoint(ck);
+  RunOptions r{b_, nullptr};
+  r.resume = &from;
+  const core::Case other = core::Case::from_string("", "t", {"scene.n_particles=5"});
+  EXPECT_THROW((void)run_case(other, r), InputError);
+  {
+    io::File f(ck, io::File::Mode::read_write);
+    f.attr("tapdecay_version", std::string("0.0.0 (elsewhere)"));
+  }
+  try {
+    (void)read_checkpoint(ck);
+    ADD_FAILURE() << "a checkpoint of another version was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("0.0.0 (elsewhere)"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(matching_checkpoint(ck, c.to_toml()).has_value());
+  EXPECT_THROW((void)read_checkpoint(dir_ / "missing.h5"), InputError);
+}
+
+// The CLI: a run killed (SIGKILL) at a random moment after its first checkpoint, then
+// `tapdecay run --resume`, writes the uninterrupted run's file; a checkpoint of another case or
+// version is refused with exit 2.
+TEST_F(Checkpoints, CliRunKilledAndResumedWritesTheSameFile) {
+  const fs::path case_file = dir_ / "k.toml";
+  {
+    std::ofstream out(case_file);
+    out << "[scene]\nn_particles = 10\n[contact]\nrestitution = 0.9\n[integrator]\n"
+           "skip_free_flight = false\n[output]\ndirectory = \""
+        << (dir_ / "out").string() << "\"\nsample_interval = 1e-3\ntrajectories = true\n";
+  }
+  const std::string td = std::string("'") + TAPDECAY_CLI + "'";
+  const fs::path run_file = dir_ / "out" / "k.h5", ck = dir_ / "out" / "k.checkpoint.h5";
+  ASSERT_EQ(std::system((td + " run -q '" + case_file.string() + "' >/dev/null").c_str()), 0);
+  const fs::path ref = dir_ / "ref.h5";
+  fs::rename(run_file, ref);
+  std::random_device rd;
+  const int delay_ms = static_cast<int>(rd() % 300);
+  const std::string script = td + " run -q --checkpoint-every 0.05 '" + case_file.string() +
+                             "' >/dev/null 2>&1 & pid=$!; while [ ! -e '" + ck.string() +
+                             "' ]; do sleep 0.01; done; sleep " +
+                             std::to_string(delay_ms / 1000.0) + "; kill -9 $pid; wait $pid";
+  const fs::path script_file = dir_ / "kill.sh";
+  std::ofstream(script_file) << script << "\n";
+  (void)std::system(("bash '" + script_file.string() + "'").c_str());
+  ASSERT_FALSE(fs::exists(run_file)) << "the run ended before it was killed";
+  ASSERT_TRUE(fs::exists(ck));
+  // Another case beside the checkpoint: refused.
+  EXPECT_EQ(WEXITSTATUS(std::system((td + " run -q '" + case_file.string() +
+                                     "' --set scene.n_particles=9 --resume '" + ck.string() +
+                                     "' >/dev/null 2>&1")
+                                        .c_str())),
+            2);
+  ASSERT_EQ(std::system((td + " run -q --resume '" + ck.string() + "' >/dev/null").c_str()), 0);
+  EXPECT_FALSE(fs::exists(ck));
+  expect_identical(ref, run_file);
 }
 
 }  // namespace

@@ -54,7 +54,7 @@ void expect_same(const TapResult& a, const TapResult& b) {
 TEST(DemCheckpoint, BoxResumesOnAnotherThreadCountBitForBit) {
   for (const char* mu : {"0", "0.3"}) {
     const std::vector<std::string> sets = {"scene.type=box3d",
-                                           "scene.n_particles=600",
+                                           "scene.n_particles=300",
                                            "scene.width_x_over_d=6",
                                            "scene.width_y_over_d=5",
                                            std::string("contact.friction=") + mu,
