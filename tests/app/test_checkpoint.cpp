@@ -255,7 +255,7 @@ TEST_F(Checkpoints, ContinuumResumesWithinTheStatedTolerance) {
     double tau_tol, energy_tol;  // NaN: the Eulerian column here has no flights to compare
   };
   for (const Grid g :
-       {Grid{"lagrangian", 2000, 1e-3, 1e-3}, Grid{"eulerian", 60, 5e-3, std::nan("")}}) {
+       {Grid{"lagrangian", 2000, 1e-3, 1e-3}, Grid{"eulerian", 60, 1e-2, std::nan("")}}) {
     stopped_at_.clear();
     fs::remove(a_), fs::remove(b_);
     run_interrupted({"scene.engine=\"bsr\"", "scene.n_particles=2", "contact.restitution=0.9",

@@ -204,6 +204,8 @@ class BsrEngine {
     s.get(p + "segment_ends", segment_ends_), s.get(p + "segment_index", segment_index_);
     if (segment_ends_.empty() || segment_index_ >= segment_ends_.size())
       throw InputError({"checkpoint: the continuum engine's segment is out of range"});
+    // The tolerances and constraints as tap_begin() set them; the band of the state it saw.
+    model_.configure(opt_, y_);
     opt_.upper_band = band[0], opt_.lower_band = band[1];
     tap_stats_ = from_stats_vector(ts), relax_stats_ = from_stats_vector(rs);
     model_.restore(s);
