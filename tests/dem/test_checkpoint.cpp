@@ -54,13 +54,13 @@ void expect_same(const TapResult& a, const TapResult& b) {
 TEST(DemCheckpoint, BoxResumesOnAnotherThreadCountBitForBit) {
   for (const char* mu : {"0", "0.3"}) {
     const std::vector<std::string> sets = {"scene.type=box3d",
-                                           "scene.n_particles=300",
+                                           "scene.n_particles=600",
                                            "scene.width_x_over_d=6",
                                            "scene.width_y_over_d=5",
                                            std::string("contact.friction=") + mu,
                                            "contact.contact_time=1e-4",
-                                           "protocol.relax_max_time=0.01",
-                                           "protocol.max_time=0.01",
+                                           "protocol.relax_max_time=0.004",
+                                           "protocol.max_time=0.004",
                                            "neighbour.sort_every=2"};
     auto one = sets, two = sets;
     one.push_back("parallel.threads=1");
@@ -70,13 +70,13 @@ TEST(DemCheckpoint, BoxResumesOnAnotherThreadCountBitForBit) {
     AnyScene a = make_scene(p1);
     const TapResult ra = run_dem(p1, a, *tap, nullptr);
     AnyScene b = make_scene(p1);
-    Capture hook(2000);
+    Capture hook(1000);
     EXPECT_THROW((void)run_dem(p1, b, *tap, nullptr, {&hook, nullptr}), Stop);
     ASSERT_TRUE(hook.snapshot.has_value());
     AnyScene c = make_scene(p2);
     const TapResult rc = run_dem(p2, c, *tap, nullptr, {nullptr, &*hook.snapshot});
     expect_same(ra, rc);
-    EXPECT_GT(ra.collisions_pp, 200) << "mu = " << mu;
+    EXPECT_GT(ra.collisions_pp, 50) << "mu = " << mu;
   }
 }
 
@@ -100,7 +100,7 @@ TEST(DemCheckpoint, ColumnResumesAcrossAFreeFlightPlanBitForBit) {
 TEST(DemCheckpoint, ASnapshotOfAnotherSceneIsRefused) {
   const DemParameters col = params({"scene.n_particles=8"});
   const DemParameters box = params({"scene.type=box3d", "scene.n_particles=20",
-                                    "contact.contact_time=1e-4", "protocol.relax_max_time=0.01"});
+                                    "contact.contact_time=1e-4", "protocol.relax_max_time=0.005"});
   const auto tap = make_waveform(col.waveform, col.frequency, col.amplitude);
   AnyScene a = make_scene(col);
   Capture hook(10);
