@@ -22,3 +22,6 @@ set_tests_properties(docs.generated PROPERTIES LABELS unit
 tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 target_compile_definitions(cli_files_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(cli_files_test tapdecay)
+tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
+target_compile_definitions(app_checkpoint_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(app_checkpoint_test tapdecay)

@@ -21,6 +21,9 @@ struct SweepOptions {
   bool quiet = false;  // no line per run
   bool force = false;  // rerun points already done
   bool wait = false;   // the folder is locked by another sweep: wait for it (else refuse)
+  // Each running point checkpoints every this many seconds of wall time (0: never); a point with
+  // a checkpoint of its case resumes from it (app/checkpoint.hpp).
+  double checkpoint_every = 0.0;
 };
 
 struct SweepRunRow {
