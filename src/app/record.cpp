@@ -15,7 +15,9 @@ constexpr unsigned all = attrs | json | column | csv;
 
 // Order: the JSON summary's, then the rest.
 const std::array kFields{
-    F{"status", &R::status, all, "", "at_rest, not_at_rest or failed"},
+    F{"status", &R::status, all, "",
+      "at_rest, not_at_rest, failed, or a guard's: unstable (DEM energy), budget_exceeded (Eq. "
+      "17)"},
     F{"n_particles", &R::n_particles, all, "", "N"},
     F{"restitution", &R::restitution, all, "", "eps, particle-particle"},
     F{"amplitude_over_d", &R::amplitude_over_d, all, "", "A/d as in the case (before the shift)"},

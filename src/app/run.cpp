@@ -197,7 +197,8 @@ void add_theory(RunRecord& rec) {
 RunRecord make_record(const core::Case& c, const core::TapResult& r) {
   RunRecord rec;
   rec.engine = c.string("scene.engine");
-  rec.status = r.at_rest ? "at_rest" : "not_at_rest";
+  rec.status = r.guard.stopped() ? r.guard.status : r.at_rest ? "at_rest" : "not_at_rest";
+  rec.message = r.guard.message;
   const double d = c.real("particles.diameter");
   rec.n_particles = c.integer("scene.n_particles");
   rec.restitution = c.real("contact.restitution");
@@ -244,6 +245,7 @@ void write_run_file(const std::filesystem::path& file, const core::Case& c, Body
 void write_outcome(io::File& f, const RunRecord& rec, const std::vector<double>& rest_z,
                    const std::vector<double>& final_z, const std::vector<double>& final_v) {
   f.attr("status", rec.status);
+  if (!rec.message.empty()) f.attr("message", rec.message);  // a guard's diagnostic
   io::Group s = f.create_group("summary");
   io::write_attrs(s, rec, run_record_fields(), rec.engine);
   f.create_group("rest_state").write("z", rest_z);
@@ -370,6 +372,7 @@ RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
   if (options.file.empty()) {
     run_engine(run, options.progress, nullptr, rec);
     rec.wall_time_s = seconds();
+    if (!rec.message.empty()) throw RunStopped(rec);
     return rec;
   }
   write_run_file(options.file, run.c, [&](io::File& f) {
@@ -396,6 +399,7 @@ RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
     rec.wall_time_s = seconds();
     write_outcome(f, rec, result.rest_z, result.final_z, result.final_v);
   });
+  if (!rec.message.empty()) throw RunStopped(rec);
   return rec;  // wall_time_s as stored in the file
 }
 
@@ -404,6 +408,7 @@ RunRecord read_run_record(const std::filesystem::path& file) {
   io::Group s = f.open_group("summary");
   RunRecord r;
   io::read_attrs(s, r, run_record_fields());
+  if (f.has_attr("message")) r.message = f.attr_string("message");
   // Files written before end_time was recorded: the DEM's plain steps times dt.
   if (!s.has_attr("end_time")) r.end_time = static_cast<double>(r.steps_plain) * r.dt;
   return r;
@@ -430,6 +435,8 @@ std::string format_summary(const RunRecord& r) {
                      r.contact_time / r.dt);
   if (r.status == "at_rest")
     s += fmt::format("rest time tau_r      = {:.6g} s\n", r.tau_r);
+  else if (!r.message.empty())
+    s += fmt::format("stopped at t = {:.6g} s (status {})\n", r.end_time, r.status);
   else
     s += fmt::format("not at rest by t = {:.6g} s (protocol.max_time)\n", r.end_time);
   s += fmt::format("theory (Eq. 5, v_peak, beta = 1) = {:.6g} s   as printed = {:.6g} s\n",

@@ -554,6 +554,8 @@ void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesyste
     try {
       if (read_case_text(file) == run.c.to_toml()) {
         row.record = read_run_record(file);
+        // A guard stopped it (RunStopped): failed, as when it ran.
+        if (!row.record.message.empty()) row.record.status = "failed";
         row.reused = true;
         return;
       }

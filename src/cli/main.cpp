@@ -53,7 +53,14 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
   app::RunOptions opt;
   if (one.boolean("output.write_file")) opt.file = app::run_file_path(one);
   opt.progress = quiet ? nullptr : &progress;
-  const app::RunRecord r = app::run_case(prepared, opt);
+  app::RunRecord r;
+  std::string stopped;  // a guard's diagnostic: the file is written, the exit code is 1
+  try {
+    r = app::run_case(prepared, opt);
+  } catch (const app::RunStopped& e) {
+    r = e.record;
+    stopped = e.what();
+  }
   progress.done();
   if (!opt.file.empty()) {
     auto json = opt.file;
@@ -62,6 +69,10 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
   }
   std::printf("%s", app::format_summary(r).c_str());
   if (!opt.file.empty()) std::printf("wrote %s\n", opt.file.c_str());
+  if (!stopped.empty()) {
+    std::fprintf(stderr, "error: %s\n", stopped.c_str());
+    return kExitRuntime;
+  }
   return r.status == "at_rest" ? kExitOk : kExitNotAtRest;
 }
 

@@ -57,6 +57,11 @@ std::vector<KeySpec> integrator_keys() {
                "Run even if dt exceeds the stability limit of the contact stiffness (for tests)."),
       real_key("integrator.max_overlap_fraction", 0.5, 0.0, 2.0, true, false, "",
                "A run stops with a diagnostic if an overlap exceeds this fraction of d."),
+      real_key("integrator.max_energy_rise", 1e-2, 0.0, 1e6, true, false, "E0",
+               "Energy guard: after the tap E(t) may rise this much above its lowest value since "
+               "the tap ended, and during the tap exceed 2 (4 E0 + M g z_b,max) by this much; "
+               "past it the run stops (status unstable, exit 1) with the last good state saved "
+               "(docs/model.md)."),
 
       // Side walls, packings, neighbour lists, threads (slot2d, box3d).
       real_key("walls.restitution", 1.0, 0.0, 1.0, true, false, "",

@@ -54,6 +54,7 @@ void read_protocol(const core::Case& c, DemParameters& p) {
   pr.sample_interval = c.real("output.sample_interval");
   pr.trajectories = c.boolean("output.trajectories");
   pr.max_overlap = c.real("integrator.max_overlap_fraction") * p.diameter;
+  pr.max_energy_rise = c.real("integrator.max_energy_rise");
 }
 
 // Multi-column scenes (slot2d, box3d: docs/model.md, "Slots and boxes"). Throws InputError.

@@ -617,5 +617,43 @@ TEST(SweepAggregate, MeanStdSemAndMemberCounts) {
   EXPECT_EQ(p.set, q.set);                         // same eps: one data set
 }
 
+// The energy guard (dt = 0.5 t_c with allow_unstable): run_case writes the run file with status
+// unstable and the last good state, then throws RunStopped; a sweep counts the point failed, also
+// when it reads the file back.
+TEST_F(App, EnergyGuardWritesTheFileThenThrows) {
+  const core::Case c =
+      tiny({"integrator.allow_unstable=true", "integrator.dt_over_tc=0.5", "scene.n_particles=10",
+            "contact.restitution=0.98", "tap.amplitude_over_d=2"});
+  const fs::path file = dir_ / "guard" / "run.h5";
+  try {
+    (void)run_case(c, {file, nullptr});
+    FAIL() << "the runaway run did not stop";
+  } catch (const RunStopped& e) {
+    EXPECT_EQ(e.record.status, "unstable");
+    EXPECT_NE(std::string(e.what()).find("particle "), std::string::npos) << e.what();
+  }
+  ASSERT_TRUE(fs::exists(file));
+  EXPECT_FALSE(fs::exists(file.string() + ".part"));
+  const RunRecord back = read_run_record(file);
+  EXPECT_EQ(back.status, "unstable");
+  EXPECT_LT(back.end_time, 1.0);
+  io::File f(file, io::File::Mode::read);
+  const auto z = f.open_group("final_state").read_reals("z");
+  ASSERT_EQ(z.size(), 10u);
+  for (double x : z) EXPECT_TRUE(std::isfinite(x) && x < 1.0);  // the runaway reached 571 m
+  EXPECT_THROW((void)run_case(c, {}), RunStopped);
+
+  const core::Case sweep = tiny({"integrator.allow_unstable=true", "scene.n_particles=10",
+                                 "contact.restitution=0.98", "tap.amplitude_over_d=2"},
+                                "[sweep.vary]\n\"integrator.dt_over_tc\" = [0.02, 0.5]\n");
+  for (int pass = 0; pass < 2; ++pass) {
+    const SweepResult r = run_sweep(sweep, {1, true, false});
+    EXPECT_EQ(r.failed, 1u) << pass;
+    EXPECT_EQ(r.runs[1].record.status, "failed") << pass;
+    EXPECT_NE(r.runs[1].record.message.find("energy guard"), std::string::npos) << pass;
+    EXPECT_EQ(r.points[1].n_at_rest, 0);
+  }
+}
+
 }  // namespace
 }  // namespace tapdecay::app

@@ -5,3 +5,4 @@ tapdecay_test(dem_event_driven_test SOURCES test_event_driven.cpp LIBS tapdecay_
 tapdecay_test(dem_box3d_test SOURCES test_box3d.cpp LIBS tapdecay_dem LABEL physics TIMEOUT 600)
 tapdecay_test(dem_friction_test SOURCES test_friction.cpp LIBS tapdecay_dem LABEL physics)
 tapdecay_test(dem_contact_law_test SOURCES test_contact_law.cpp LIBS tapdecay_dem LABEL physics)
+tapdecay_test(dem_guards_test SOURCES test_guards.cpp LIBS tapdecay_dem LABEL physics TIMEOUT 300)

@@ -18,8 +18,8 @@ namespace tapdecay::app {
 // The scalar outcome of one run.
 struct RunRecord {
   std::string engine = "dem";  // scene.engine
-  std::string status;          // "at_rest", "not_at_rest" or "failed"
-  std::string message;         // the diagnostic of a failed run
+  std::string status;  // "at_rest", "not_at_rest", "failed", "unstable" or "budget_exceeded"
+  std::string message;  // the diagnostic of a failed run or of a guard that stopped it
   std::int64_t n_particles = 0;
   double restitution = 0, wall_restitution = 0, amplitude_over_d = 0, amplitude = 0, frequency = 0,
          diameter = 0, mass = 0, gravity = 0, contact_time = 0, dt = 0, threshold = 0, v_peak = 0;

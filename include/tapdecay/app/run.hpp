@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <memory>
@@ -12,6 +13,7 @@
 #include "tapdecay/bridge/record.hpp"
 #include "tapdecay/bsr/settings.hpp"
 #include "tapdecay/core/case.hpp"
+#include "tapdecay/core/error.hpp"
 #include "tapdecay/core/protocol.hpp"
 #include "tapdecay/dem/run.hpp"
 
@@ -43,9 +45,17 @@ struct RunOptions {
   core::SampleSink* progress = nullptr;  // forwarded samples and progress reports
 };
 
+// A guard stopped the run (core/guard.hpp: status unstable or budget_exceeded): the run file is
+// written all the same, with that status; `record` is what it holds.
+class RunStopped : public SimulationError {
+ public:
+  explicit RunStopped(RunRecord r) : SimulationError(r.message), record(std::move(r)) {}
+  RunRecord record;
+};
+
 // Runs the case (without its sweep section). Writes the run file atomically: to FILE.part, renamed
-// when complete. Throws InputError for a bad case and SimulationError for a run that cannot proceed
-// (no file is left behind then).
+// when complete. Throws InputError for a bad case, RunStopped after writing the file when a guard
+// stopped the run, and SimulationError for a run that cannot proceed (no file is left behind then).
 RunRecord run_case(const core::Case& c, const RunOptions& options);
 RunRecord run_case(const PreparedRun& run, const RunOptions& options);
 

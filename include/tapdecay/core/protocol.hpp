@@ -14,6 +14,7 @@
 #include <limits>
 #include <vector>
 
+#include "tapdecay/core/guard.hpp"
 #include "tapdecay/core/rest.hpp"
 #include "tapdecay/core/tap.hpp"
 
@@ -99,6 +100,9 @@ struct TapResult {
                cvode_linear_iters = 0, cvode_error_test_fails = 0;
   // Relaxed and final state: particle (node) positions or cell densities, velocities.
   std::vector<double> rest_z, final_z, final_v;
+  // Set when a guard stopped the run (core/guard.hpp); final_z, final_v are then the last state
+  // that passed the guard.
+  GuardStop guard;
 };
 
 // The state after a step, relative to the rest state.

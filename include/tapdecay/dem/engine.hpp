@@ -4,14 +4,17 @@
 // it (relaxation, tap, launch, rest) is core/protocol.hpp's, shared with the continuum engine.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "tapdecay/core/error.hpp"
+#include "tapdecay/core/guard.hpp"
 #include "tapdecay/core/protocol.hpp"
 #include "tapdecay/dem/column1d.hpp"
 #include "tapdecay/dem/tap.hpp"
@@ -29,6 +32,9 @@ struct Protocol {
   double sample_interval = 0.0;  // s; 0: no samples
   bool trajectories = false;
   double max_overlap = 0.0;  // m; a larger overlap stops the run
+  // The energy guard (docs/model.md): E(t) may rise this much (in E0) above its lowest value
+  // after the tap, and during the tap exceed 2 (4 E0 + M g z_b,max) by this much.
+  double max_energy_rise = 1e-2;
 
   core::ProtocolSettings common() const {
     return {rest_threshold,    max_time,      sample_interval,
@@ -77,7 +83,8 @@ class DemEngine {
       s_.place_at_equilibrium();
     else
       s_.place_touching();
-    relax_max_steps_ = static_cast<std::int64_t>(std::ceil(p_.relax_max_time / p_.dt));
+    relax_max_steps_ =
+        static_cast<std::int64_t>(std::min(std::ceil(p_.relax_max_time / p_.dt), 0x1p62));
   }
   // Relaxation in chunks of 1000 steps, at least one chunk.
   bool relax_chunk() {
@@ -101,11 +108,12 @@ class DemEngine {
     r.rest_z = s_.z();
   }
 
-  void tap_begin(const Waveform& tap, TapResult&) {
+  void tap_begin(const Waveform& tap, TapResult& r) {
     tap_ = &tap;
     t_end_ = tap.end_time();
     base_rest_ = base_at(t_end_ + p_.dt).position;
-    max_step_ = static_cast<std::int64_t>(std::ceil(p_.max_time / p_.dt));
+    // Bounded so that the step count stays an integer for any max_time / dt.
+    max_step_ = static_cast<std::int64_t>(std::min(std::ceil(p_.max_time / p_.dt), 0x1p62));
     BaseState base0 = base_at(0.0);
     if (tap.initial_bed_velocity() != 0.0) {
       // A prescribed launch: the bed leaves the base with v0 at t = 0, so the base contact it rests
@@ -116,13 +124,18 @@ class DemEngine {
     c_ = s_.compute_forces(base0);
     s_.sums(sum_v2_, sum_z_, sum_v_);
     e_ = energy(sum_v2_, sum_z_, c_.elastic_energy);
+    begin_watch(r);
   }
 
   // One Verlet step, or a planned jump over a free flight (exact ballistic motion).
   bool advance(core::Advance& a) {
     if (step_index_ >= max_step_) return false;
     if constexpr (Scene::supports_free_flight)
-      if (p_.skip_free_flight && c_.active == 0 && plan_jump(a)) return true;
+      if (p_.skip_free_flight && c_.active == 0) {
+        // Before each flight the guard looks too: a column's steps are few where it flies.
+        if (!look()) return false;
+        if (plan_jump(a)) return true;
+      }
     ++step_index_;
     t_ = static_cast<double>(step_index_) * p_.dt;
     c_ = step(base_at(t_));
@@ -132,6 +145,8 @@ class DemEngine {
     collisions_pw_ += c_.new_wall;
     e_ = energy(sum_v2_, sum_z_, c_.elastic_energy);
     check(c_, e_.total(), t_, "the tap");
+    if ((steps_taken_ & (kWatchEvery - 1)) == 0) [[unlikely]]
+      if (!look()) return false;
     a = {t_, t_, false};
     return true;
   }
@@ -203,9 +218,18 @@ class DemEngine {
     r.skips = skips_;
     r.final_z = s_.z();
     r.final_v = s_.v();
+    if (guard_.stopped()) {
+      r.guard = guard_;
+      r.final_z = good_z_;
+      r.final_v = good_v_;
+    }
   }
 
  private:
+  // The energy guard looks at every kWatchEvery-th step and before each jumped-over flight, and
+  // copies the state that passed: one bit test per step, and box3d's O(N) copy by id is small next
+  // to kWatchEvery force sweeps.
+  static constexpr std::int64_t kWatchEvery = 256;
   struct Energy {
     double kinetic, gravitational, elastic;
     double total() const { return kinetic + gravitational + elastic; }
@@ -260,8 +284,76 @@ class DemEngine {
                           "(integrator.dt_over_tc) or the contact law is unstable.");
   }
 
+  void begin_watch(const TapResult& r) {
+    e0_ = r.e0;
+    const double tolerance = p_.max_energy_rise * r.e0;
+    const double z_b_max = std::max(tap_->max_position(), 0.0);
+    // A bed struck by the base leaves at most at (1 + eps_w) v_peak <= 2 v_peak (docs/model.md),
+    // riding the base it gains at most M g z_b,max: twice that is out of reach.
+    watch_.begin(t_end_, 2.0 * (4.0 * r.e0 + s_.total_mass() * s_.gravity() * z_b_max) + tolerance,
+                 tolerance);
+    keep_good_state();
+  }
+  // The energy guard's look at the current step; false: it stopped the run.
+  bool look() {
+    if (!watch_.ok(t_, e_.total())) [[unlikely]] {
+      stop_unstable();
+      return false;
+    }
+    keep_good_state();
+    return true;
+  }
+  void keep_good_state() {
+    good_z_ = s_.z();
+    good_v_ = s_.v();
+    good_t_ = t_;
+  }
+  // Names the time, the energy against its bound, the particle with the largest kinetic energy
+  // and the largest overlap.
+  void stop_unstable() {
+    std::vector<double> vx, vy;
+    if constexpr (requires(const Scene& x) { x.lateral(); }) {
+      vx = s_.lateral().vx;
+      vy = s_.lateral().vy;
+    }
+    const std::vector<double>& v = s_.v();
+    std::size_t hot = 0;
+    double v2_hot = -1.0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double v2 = v[i] * v[i] + (vx.empty() ? 0.0 : vx[i] * vx[i] + vy[i] * vy[i]);
+      if (v2 > v2_hot) v2_hot = v2, hot = i;
+    }
+    std::ostringstream m;
+    m.precision(4);
+    m << "the energy guard stopped the run at t = " << t_ << " s: E(t) = " << e_.total() / e0_
+      << " E0, above its bound " << watch_.limit() / e0_ << " E0 ("
+      << (watch_.after_tap() ? "after the tap: its lowest value since the tap ended, " +
+                                   fmt(watch_.lowest() / e0_) + " E0, + "
+                             : "during the tap: 2 (4 E0 + M g z_b,max) + ")
+      << "integrator.max_energy_rise = " << p_.max_energy_rise << " E0); particle " << hot
+      << " has the largest kinetic energy, " << 0.5 * s_.mass() * v2_hot / e0_
+      << " E0 (z = " << s_.z()[hot] << " m, v_z = " << v[hot] << " m/s)";
+    if (c_.active > 0)
+      m << "; the largest overlap: " << s_.describe_contact(c_.max_overlap_index) << ", "
+        << c_.max_overlap / s_.diameter() << " d";
+    m << ". The time step may be too large for the contact stiffness (integrator.dt_over_tc). "
+         "/final_state holds the last state that passed the guard, at t = "
+      << good_t_ << " s.";
+    guard_ = {"unstable", m.str()};
+  }
+  static std::string fmt(double x) {
+    std::ostringstream s;
+    s.precision(4);
+    s << x;
+    return s.str();
+  }
+
   Scene& s_;
   Protocol p_;
+  core::EnergyWatch watch_;
+  core::GuardStop guard_;
+  std::vector<double> good_z_, good_v_;
+  double good_t_ = 0.0, e0_ = 0.0;
   const Waveform* tap_ = nullptr;
   ContactSweep c_{};
   Energy e_{0.0, 0.0, 0.0};
