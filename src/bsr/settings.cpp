@@ -39,6 +39,7 @@ BsrSettings case_settings(const core::Case& c) {
   s.sample_interval = c.real("output.sample_interval");
   s.profiles = c.boolean("output.trajectories");
   s.energy_budget = c.boolean("bsr.energy_budget");
+  s.max_budget_error = c.real("bsr.max_budget_error");
   s.follow_flight = c.boolean("bsr.follow_flight");
   return s;
 }

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "tapdecay/app/run.hpp"
 #include "tapdecay/core/case.hpp"
 
 #ifndef TAPDECAY_CLI
@@ -231,6 +232,56 @@ TEST_F(Cli, SweepRunsAndReportsFailures) {
   EXPECT_EQ(f.code, 1) << f.out << f.err;
   EXPECT_TRUE(contains(f.err, "FAILED"));
   EXPECT_TRUE(fs::exists(out_dir() / "swbad" / "results.h5"));
+}
+
+// integrator.dt_over_tc = 0.5 with allow_unstable: E(t) grew to 1153 E0 after the tap and the run
+// ended with exit 3 and a normal-looking file. The energy guard stops it: exit 1, a diagnostic
+// naming the time and a particle, and the run file with status unstable.
+TEST_F(Cli, EnergyGuardStopsARunawayWithExitOneAndKeepsTheFile) {
+  const fs::path file = write_case("runaway.toml");
+  const Result r = run("run -q '" + file.string() +
+                       "' --set scene.n_particles=10 --set contact.restitution=0.98 "
+                       "--set tap.amplitude_over_d=2 --set integrator.allow_unstable=true "
+                       "--set integrator.dt_over_tc=0.5");
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_TRUE(contains(r.err, "energy guard")) << r.err;
+  EXPECT_TRUE(contains(r.err, "particle ")) << r.err;
+  EXPECT_TRUE(contains(r.err, "t = ")) << r.err;
+  EXPECT_TRUE(contains(r.out, "status unstable")) << r.out;
+  ASSERT_TRUE(fs::exists(out_dir() / "runaway.h5"));
+  const app::RunRecord back = app::read_run_record(out_dir() / "runaway.h5");
+  EXPECT_EQ(back.status, "unstable");
+  EXPECT_TRUE(contains(back.message, "energy guard")) << back.message;
+  EXPECT_TRUE(contains(slurp(out_dir() / "runaway.summary.json"), "\"unstable\""));
+}
+
+// The continuum saved runs whose Eq. 17 budget error was 135 to 1e5 E0 without a word.
+TEST_F(Cli, BudgetGuardStopsTheContinuumWithExitOne) {
+  const fs::path file = write_case("budget.toml");
+  const std::string sets =
+      " --set scene.engine=bsr --set bsr.kernel=pure_bsr --set bsr.rtol=0.9 --set bsr.atol=0.1";
+  const Result r = run("run -q '" + file.string() + "'" + sets);
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_TRUE(contains(r.err, "bsr.max_budget_error")) << r.err;
+  const app::RunRecord back = app::read_run_record(out_dir() / "budget.h5");
+  EXPECT_EQ(back.status, "budget_exceeded");
+  EXPECT_GT(back.energy_budget_residual, 1.0);
+  // The bound is the key's (opened wide, the run ends as it did before the guard).
+  const Result w = run("run -q '" + file.string() + "'" + sets +
+                       " --set bsr.max_budget_error=1e12 --set protocol.max_time=0.5");
+  EXPECT_TRUE(w.code == 0 || w.code == 3) << w.out << w.err;
+  EXPECT_NE(app::read_run_record(out_dir() / "budget.h5").status, "budget_exceeded");
+}
+
+// The continuum ran the tap's segment to its end whatever protocol.max_time said.
+TEST_F(Cli, ContinuumStopsAtMaxTimeDuringTheTap) {
+  const fs::path file = write_case("slow.toml");
+  // E0 is tiny next to the lift of so slow a tap: the budget guard (in E0) would stop it first.
+  const Result r = run("run -q '" + file.string() +
+                       "' --set scene.engine=bsr --set scene.n_particles=1 --set tap.frequency=0.1 "
+                       "--set protocol.max_time=0.05 --set bsr.max_budget_error=1e6");
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  EXPECT_NEAR(app::read_run_record(out_dir() / "slow.h5").end_time, 0.05, 1e-12);
 }
 
 }  // namespace

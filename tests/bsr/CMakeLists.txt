@@ -3,3 +3,4 @@ tapdecay_test(bsr_kernels_test SOURCES test_kernels.cpp LIBS tapdecay_bsr LABEL 
 tapdecay_test(bsr_lagrangian_test SOURCES test_lagrangian.cpp LIBS tapdecay_bsr tapdecay_dem LABEL physics)
 tapdecay_test(bsr_eulerian_test SOURCES test_eulerian.cpp LIBS tapdecay_bsr LABEL physics)
 tapdecay_test(bsr_stress_test SOURCES test_bsr_stress.cpp LIBS tapdecay_bsr LABEL stress)
+tapdecay_test(bsr_guards_test SOURCES test_bsr_guards.cpp LIBS tapdecay_bsr LABEL physics)

@@ -10,6 +10,7 @@
 #include <memory>
 #include <numbers>
 #include <span>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -70,8 +71,10 @@ class BsrEngine {
   }
   bool relax_chunk() {
     if (!(relax_t_ < s_.relax_time)) return false;
+    // At most 1e6 chunks, so that the loop ends for any contact time.
+    const double chunk = std::max(50 * mat_.contact_time, 1e-6 * s_.relax_time);
     try {
-      relax_t_ = cv_->advance(std::min(s_.relax_time, relax_t_ + 50 * mat_.contact_time), y_);
+      relax_t_ = cv_->advance(std::min(s_.relax_time, relax_t_ + chunk), y_);
     } catch (const SolverError& e) {
       throw failure("relaxation", e);
     }
@@ -102,7 +105,9 @@ class BsrEngine {
     budget_ = s_.energy_budget && !std::isnan(model_.power(base_at(0.0), y_));
     scratch_.resize(y_.size());
     if (budget_) residual_ = 0.0;
-    if (tap.end_time() > 0.0) segment_ends_.push_back(tap.end_time());
+    // protocol.max_time ends the run in whichever segment it falls, the tap's included.
+    if (tap.end_time() > 0.0 && tap.end_time() < s_.max_time)
+      segment_ends_.push_back(tap.end_time());
     segment_ends_.push_back(s_.max_time);
     start_segment();
     evaluate();
@@ -128,6 +133,8 @@ class BsrEngine {
       throw failure(t_ <= tap_->end_time() ? "tap" : "decay after the tap", e);
     }
     evaluate();
+    if (guard_.stopped()) [[unlikely]]
+      return false;
     a = {t_, t_, false};
     return true;
   }
@@ -160,6 +167,7 @@ class BsrEngine {
     if (cv_ && !segment_closed_) close_segment();
     r.dissipated_work = budget_ ? work_ : std::nan("");
     r.energy_budget_residual = residual_;
+    r.guard = guard_;
     r.mass_lost = mass_lost_;
     r.final_z = model_.profile(y_);
     r.final_v = model_.velocity_profile(y_);
@@ -223,11 +231,27 @@ class BsrEngine {
     const BaseMotion b = base_at(t_);
     now_ = model_.energies(b, y_);
     if (first_) e_start_ = now_.total();
-    if (budget_) residual_ = std::max(residual_, std::abs(now_.total() - e_start_ - work_) / e0_);
+    if (budget_) {
+      residual_ = std::max(residual_, std::abs(now_.total() - e_start_ - work_) / e0_);
+      if (residual_ > s_.max_budget_error) [[unlikely]]
+        stop_budget_exceeded();
+    }
     first_ = false;
     z_cm_ = model_.z_cm(b, y_);
     state_ = {t_, now_.total() - rest_.total(), now_.kinetic, model_.on_base(b, y_),
               model_.v_cm(b, y_)};
+  }
+
+  void stop_budget_exceeded() {
+    std::ostringstream m;
+    m.precision(4);
+    m << "the Eq. 17 energy budget stopped the run at t = " << t_
+      << " s: max |E(t) - E(0) - W(t)| = " << residual_
+      << " E0, above bsr.max_budget_error = " << s_.max_budget_error
+      << " E0. The integration does not conserve energy: CVODE's tolerances (bsr.rtol, "
+         "bsr.atol) may be too loose for the kernel's stiffness (docs/bsr.md). The run file "
+         "holds the state reached.";
+    guard_ = {"budget_exceeded", m.str()};
   }
 
   Model model_;
@@ -247,6 +271,7 @@ class BsrEngine {
   std::vector<double> segment_ends_;
   std::size_t segment_index_ = 0;
   CvodeStats relax_stats_{}, tap_stats_{};
+  core::GuardStop guard_;
   mutable std::vector<double> profile_;
 };
 

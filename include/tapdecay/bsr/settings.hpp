@@ -50,6 +50,8 @@ struct BsrSettings {
   // Monitor Eq. 17 (Lagrangian): three power evaluations per CVODE step, ~10 % of a run's time
   // (docs/bsr.md, "Energy budget (Eq. 17)").
   bool energy_budget = true;
+  // A budget error past this (in E0) stops the run with status budget_exceeded (docs/bsr.md).
+  double max_budget_error = 1.0;
   // Eulerian, wall-kernel base: the grid follows the column's free fall during flights
   // (docs/bsr.md, "The Eulerian grid in flight"); false: it moves with the base throughout.
   bool follow_flight = true;
