@@ -44,11 +44,15 @@ TEST(Recipes, AKernelDefinedOutsideSrcRunsACaseOnceRegistered) {
   EXPECT_EQ(mine.tau_r, builtin.tau_r);  // the same law on the same grid: bit for bit
   EXPECT_EQ(mine.cvode_steps, builtin.cvode_steps);
   EXPECT_EQ(bsr::kernel_summary("pair_law_copy"), PairLawCopy::summary);
-  // On the Eulerian grid too: the registry instantiates both discretisations.
+  // On the Eulerian grid too: the registry instantiates both discretisations. One cell per d does
+  // not resolve this column (its Eq. 17 budget is off by 4e5 E0, which bsr.max_budget_error would
+  // stop): the registry's two paths are compared, not the physics.
   const auto eulerian = [](const std::string& k) {
-    return app::run_case(
-        continuum_case(k).with("bsr.discretisation", std::string("eulerian")).with("bsr.kernel", k),
-        {});
+    return app::run_case(continuum_case(k)
+                             .with("bsr.discretisation", std::string("eulerian"))
+                             .with("bsr.kernel", k)
+                             .with("bsr.max_budget_error", 1e300),
+                         {});
   };
   EXPECT_EQ(eulerian("pair_law_copy").tau_r, eulerian("pure_bsr").tau_r);
 }
@@ -71,11 +75,11 @@ class SlowLaunch final : public core::Waveform {
 };
 
 TEST(Recipes, AWaveformDefinedOutsideSrcRunsACaseOnceRegistered) {
-  const std::vector<std::string> sets = {"scene.n_particles=1", "contact.restitution=0.9",
-                                         "tap.frequency=30", "tap.amplitude_over_d=2",
+  const std::vector<std::string> sets = {"scene.n_particles=1",      "contact.restitution=0.9",
+                                         "tap.frequency=30",         "tap.amplitude_over_d=2",
                                          "tap.waveform=slow_launch", "output.write_file=false"};
   EXPECT_THROW(core::Case::from_string("", "recipe", sets), InputError);  // not a choice yet
-  core::register_waveform(  // the one registry line
+  core::register_waveform(                                                // the one registry line
       "slow_launch", [](double f, double a) { return std::make_unique<SlowLaunch>(f, a); },
       "a launch at f A (test)");
   const app::RunRecord r = app::run_case(core::Case::from_string("", "recipe", sets), {});

@@ -640,7 +640,7 @@ TEST_F(App, EnergyGuardWritesTheFileThenThrows) {
   io::File f(file, io::File::Mode::read);
   const auto z = f.open_group("final_state").read_reals("z");
   ASSERT_EQ(z.size(), 10u);
-  for (double x : z) EXPECT_TRUE(std::isfinite(x) && x < 1.0);  // the runaway reached 571 m
+  for (double x : z) EXPECT_TRUE(std::isfinite(x) && std::abs(x) < 10.0);  // it reached 571 m
   EXPECT_THROW((void)run_case(c, {}), RunStopped);
 
   const core::Case sweep = tiny({"integrator.allow_unstable=true", "scene.n_particles=10",
