@@ -47,7 +47,7 @@ std::vector<KeySpec> case_keys() {
       real_key("bsr.max_budget_error", 1.0, 0.0, 1e300, true, false, "E0",
                "With bsr.energy_budget: a budget error max |E(t) - E(0) - W(t)| past this stops "
                "the run (status budget_exceeded, exit 1; the run file is written). The Eulerian "
-               "grid's numerical dissipation alone is 0.1-0.2 E0 (docs/bsr.md)."),
+               "grid's numerical dissipation alone is 0.1-0.4 E0 (docs/bsr.md)."),
       choice_key("bsr.rest_reference", "auto", {"auto", "relaxed", "settled"},
                  "At rest when E(t) is back within the threshold of the relaxed state, or of the "
                  "state the column settles in after the tap (kinetic energy below 0.1 x the "
