@@ -24,7 +24,7 @@ core::TapResult run(const std::vector<std::string>& sets, double frequency = 0.0
   const double f = frequency > 0.0 ? frequency : c.real("tap.frequency");
   const auto tap =
       core::make_waveform(c.string("tap.waveform"), f, c.real("tap.amplitude_over_d") * m.diameter);
-  return find_kernel(s.kernel).run(s, m, *tap, nullptr).result;
+  return find_kernel(s.kernel).run(s, m, *tap, nullptr, {}).result;
 }
 
 const std::vector<std::vector<std::string>> kGrids = {
