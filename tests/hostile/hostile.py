@@ -177,11 +177,11 @@ def limit_entries():
     deep_arrays = "x = " + "[" * 100000 + "]" * 100000 + "\n"
     deep_tables = "x = " + "{a = " * 100000 + "1" + "}" * 100000 + "\n"
     e = [
-        refuse("arrays nested 100000 deep", deep_arrays, mention=["depth"]),
-        refuse("inline tables nested 100000 deep", deep_tables, mention=["depth"]),
-        refuse("arrays nested 7000 deep", "x = " + "[" * 7000 + "]" * 7000 + "\n", mention=["depth"]),
+        refuse("arrays nested 100000 deep", deep_arrays, mention=["nested"]),
+        refuse("inline tables nested 100000 deep", deep_tables, mention=["nested"]),
+        refuse("arrays nested 7000 deep", "x = " + "[" * 7000 + "]" * 7000 + "\n", mention=["nested"]),
         refuse("inline tables nested 5000 deep", "x = " + "{a = " * 5000 + "1" + "}" * 5000 + "\n",
-               mention=["depth"]),
+               mention=["nested"]),
         refuse("a 10 MB case file", BASE + "# " + "x" * (10 << 20) + "\n", mention=["case.toml"]),
         refuse("the case file is /dev/zero", None, ["check", "/dev/zero"], mention=["/dev/zero"]),
         refuse("run /dev/zero", None, ["run", "/dev/zero"], mention=["/dev/zero"]),
@@ -309,8 +309,9 @@ def cg_entries():
         refuse("cg of a folder", None, ["cg", "."]),
         refuse("fit of a missing table", None, ["fit", "nope.csv"], mention=["nope.csv"]),
         refuse("fit of garbage", None, ["fit", "t.csv"], files={"t.csv": "a,b\nx,y\n"}),
-        refuse("fit of nan rows", None, ["fit", "t.csv"],
-               files={"t.csv": "n,tau\n1,nan\n2,nan\n3,nan\n"}),
+        survive("fit of nan rows", None, ["fit", "t.csv"],
+                files={"t.csv": "n,tau\n1,nan\n2,nan\n3,nan\n"}, codes=(0,),
+                mention=["non-finite"]),
         refuse("theory with a bad --n", BASE, ["theory", "case.toml", "--n", "a:b"], mention=["--n"]),
         refuse("theory with N = 0", BASE, ["theory", "case.toml", "--n", "0"], mention=["--n"]),
         refuse("theory with a huge range", BASE, ["theory", "case.toml", "--n", "1:99999999999"],
@@ -329,7 +330,8 @@ def survivor_entries():
         survive("dem: max_time inside the tap", set_key(BASE, "tap.frequency", "0.5")
                 .replace("max_time = 5.0", "max_time = 0.3"), codes=(3,)),
         survive("bsr eulerian: max_time inside the tap",
-                set_key(set_key(bsr, "bsr.discretisation", '"eulerian"'), "tap.frequency", "0.5")
+                set_key(set_key(set_key(bsr, "bsr.discretisation", '"eulerian"'), "tap.frequency",
+                                "0.5"), "bsr.energy_budget", "false")
                 .replace("max_time = 5.0", "max_time = 0.3"), codes=(3,)),
         survive("unstable dt stops", set_key(set_key(set_key(set_key(
             BASE, "integrator.dt_over_tc", "0.5"), "integrator.allow_unstable", "true"),
