@@ -1,5 +1,6 @@
 #include "tapdecay/core/tap.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 #include <numbers>
@@ -13,6 +14,13 @@ HarmonicTap::HarmonicTap(double frequency, double amplitude, double cycles)
     : omega_(2.0 * std::numbers::pi * frequency), amplitude_(amplitude), cycles_(cycles) {}
 double HarmonicTap::end_time() const {
   return cycles_ * 2.0 * std::numbers::pi / omega_;
+}
+
+double HarmonicTap::highest_acceleration(double t0, double t1) const {
+  const double end = end_time();
+  const double a =
+      std::max(acceleration(std::clamp(t0, 0.0, end)), acceleration(std::clamp(t1, 0.0, end)));
+  return outside(t0) || outside(t1) ? std::max(a, 0.0) : a;
 }
 
 HalfSine::HalfSine(double frequency, double amplitude) : HarmonicTap(frequency, amplitude, 0.5) {}

@@ -1,6 +1,6 @@
 // The tapped column against independent references: the static equilibrium, the closed-form
 // bouncing ball (N = 1), energy conservation at eps = 1, the impulsive launch, and free-flight
-// skipping against plain stepping (ensembles for N > 2, whose tau_r is chaotic).
+// skipping against plain stepping (ensembles for N > 2, whose tau_r is chaotic), slow taps included.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -210,6 +210,75 @@ TEST(Column, SkippingMatchesPlainSteppingInEnsembleMeanForSeveralBalls) {
     ASSERT_GT(a.sem, 0.0);
     const double tol = 3.0 * std::hypot(a.sem, b.sem) + 1e-4 * a.mean;
     EXPECT_NEAR(a.mean, b.mean, tol) << "N = " << n;
+  }
+}
+
+TEST(Column, SkippingMatchesPlainSteppingUnderASlowTap) {
+  // A slow tap lifts the bed on a base that is still rising when the bed bounces on it, below the
+  // base's highest point: a jump bounded by that point alone lands the lowest particle deep inside
+  // the base (E_max 1e4-1e5 E0 against the 4 E0 + M g A of plain stepping). Skipping must match
+  // plain stepping, the independent reference: for N = 1 (not chaotic) to round-off-level
+  // contact-grid effects, for N = 3 within the chaotic spread of tau_r.
+  struct Case {
+    int n;
+    double tol_e, tol_tau;
+  };
+  for (const char* waveform : {"half_sine", "raised_cosine"})
+    for (const Case k : {Case{1, 1e-3, 1e-2}, Case{3, 1e-3, 0.05}})
+      for (const char* f : {"0.5", "1", "2", "5"}) {
+        const std::vector<std::string> on = {"scene.n_particles=" + std::to_string(k.n),
+                                             "contact.restitution=0.9",
+                                             "contact.contact_time=1e-5",
+                                             "tap.amplitude_over_d=2",
+                                             std::string("tap.frequency=") + f,
+                                             std::string("tap.waveform=") + waveform,
+                                             "protocol.max_time=20"};
+        auto off = on;
+        off.push_back("integrator.skip_free_flight=false");
+        const TapResult a = run_dem(params(on)), b = run_dem(params(off));
+        const std::string what = std::string(waveform) + " N " + std::to_string(k.n) + " f " + f;
+        EXPECT_FALSE(a.guard.stopped()) << what << ": " << a.guard.message;
+        ASSERT_TRUE(a.at_rest && b.at_rest) << what;
+        // The raised cosine starts at rest and lifts the bed without a bounce.
+        if (waveform == std::string("half_sine")) {
+          EXPECT_GE(a.skips, 1) << what;
+        }
+        EXPECT_NEAR(a.e_max / b.e_max, 1.0, k.tol_e) << what;
+        EXPECT_NEAR(a.tau_r / b.tau_r, 1.0, k.tol_tau) << what;
+      }
+}
+
+TEST(Column, SkippingMatchesPlainSteppingUnderALaunch) {
+  // launch_velocity kicks the bed over a base at rest: every flight is jumped over, as before.
+  const std::vector<std::string> on = {"scene.n_particles=1", "contact.restitution=0.9",
+                                       "tap.waveform=launch_velocity", "tap.frequency=5"};
+  auto off = on;
+  off.push_back("integrator.skip_free_flight=false");
+  const TapResult a = run_dem(params(on)), b = run_dem(params(off));
+  ASSERT_TRUE(a.at_rest && b.at_rest);
+  EXPECT_FALSE(a.guard.stopped());
+  EXPECT_GE(a.skips, 1);
+  EXPECT_LT(a.steps_taken * 5, b.steps_taken);
+  EXPECT_NEAR(a.e_max / b.e_max, 1.0, 1e-9);
+  EXPECT_NEAR(a.tau_r / b.tau_r, 1.0, 3e-3);
+}
+
+TEST(Column, SkippingUnderASlowTapReproducesPlainSteppingToRoundOff) {
+  // Through the first bounces on the rising base (18 at 0.5 Hz, one long flight at 5 Hz), before a
+  // round-off change can move a contact's first step across the grid (see
+  // SkippingReproducesPlainSteppingToRoundOff): the jumps are exact.
+  for (const char* f : {"0.5", "5"}) {
+    const std::vector<std::string> on = {
+        "scene.n_particles=1",    "contact.restitution=0.9",         "contact.contact_time=1e-5",
+        "tap.amplitude_over_d=2", std::string("tap.frequency=") + f, "protocol.max_time=0.05"};
+    auto off = on;
+    off.push_back("integrator.skip_free_flight=false");
+    const TapResult a = run_dem(params(on)), b = run_dem(params(off));
+    ASSERT_EQ(a.steps_plain, b.steps_plain) << f;
+    EXPECT_GE(a.skips, 1) << f;
+    EXPECT_EQ(a.collisions_pw, b.collisions_pw) << f;
+    EXPECT_NEAR(a.final_z[0], b.final_z[0], 1e-11) << f;
+    EXPECT_NEAR(a.final_v[0], b.final_v[0], 1e-9) << f;
   }
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -21,6 +22,13 @@ class Waveform {
   virtual double end_time() const = 0;       // the base rests at position(end_time()) after it
   virtual double peak_velocity() const = 0;  // v_peak, defines E0 = 1/2 M v_peak^2
   virtual double max_position() const = 0;   // highest z_b during the tap (free-flight bound)
+  // Highest d^2 z_b/dt^2 over [t0, t1], t0 <= t1 (the free-flight jump of dem/engine.hpp proves
+  // with it that the moving base cannot meet the bed); +inf: unknown, no jump below
+  // max_position() during the tap.
+  virtual double highest_acceleration(double t0, double t1) const {
+    (void)t0, (void)t1;
+    return std::numeric_limits<double>::infinity();
+  }
   // Velocity every particle starts with at t = 0 (0 unless the waveform is a prescribed launch).
   virtual double initial_bed_velocity() const { return 0.0; }
 };
@@ -31,6 +39,9 @@ class HarmonicTap : public Waveform {
  public:
   double end_time() const final;
   double max_position() const final { return amplitude_; }
+  // Both waveforms' d^2 z_b/dt^2 (-A w^2 sin, A w^2 cos / 2) has no interior maximum in the tap:
+  // the highest of [t0, t1] is at an end (0 outside the tap).
+  double highest_acceleration(double t0, double t1) const final;
 
  protected:
   HarmonicTap(double frequency, double amplitude, double cycles);

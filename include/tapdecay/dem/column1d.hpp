@@ -73,6 +73,12 @@ class ColumnScene {
   // at rest at base_position, relative motion of neighbours is linear and the lowest particle
   // follows a parabola, so the time to the next contact is known in closed form. +inf if none ever.
   double time_to_next_contact(double base_position) const;
+  // Height of the lowest particle's bottom and its velocity after a free flight of tau (what the
+  // jump checks against a moving base, engine.hpp).
+  double lowest_velocity(double tau) const { return v_[0] - g_ * tau; }
+  double lowest_bottom(double tau) const {
+    return z_[0] + v_[0] * tau - 0.5 * g_ * tau * tau - radius_;
+  }
   // Ballistic motion for a time tau: z += v tau - g tau^2/2, v -= g tau (what velocity-Verlet does
   // step by step under gravity alone, exactly).
   void advance_ballistic(double tau);

@@ -312,11 +312,16 @@ class DemEngine {
 
   // With no contact active, every particle flies ballistically. After the tap the base rests at
   // base_rest_; during it, no particle can touch the base while it stays above the base's highest
-  // point, and the jump is re-checked at the end of the tap.
+  // point, and the jump is re-checked at the end of the tap. Below that point (a slow tap: the
+  // bed bounces on a base that is still rising) the base's true motion must be checked.
   bool plan_jump(core::Advance& a) requires Scene::supports_free_flight {
     const bool tapping = t_ < t_end_;
     double tau = s_.time_to_next_contact(tapping ? tap_->max_position() : base_rest_);
-    if (tapping) tau = std::min(tau, t_end_ - t_);
+    if (tapping) {
+      tau = std::min(tau, t_end_ - t_);
+      if (tau >= 2.0 * p_.dt && !(s_.lowest_bottom(0.0) >= tap_->max_position()))
+        tau = clear_of_base(tau);
+    }
     // Land one step before the grid point at which plain stepping would first see the contact;
     // stepping resumes there as a plain stepper would, up to round-off (velocity-Verlet is exact
     // under gravity alone, in exact arithmetic).
@@ -327,6 +332,31 @@ class DemEngine {
     jump_ = jump;
     a = {static_cast<double>(step_index_ + jump) * p_.dt, t_, true};
     return true;
+  }
+
+  // The longest [0, tau] in [0, tau_max] over which the lowest particle provably stays above the
+  // moving base, to within a step. Their gap G(s) has G'' = -g - z_b'' >= -c on an interval, c the
+  // larger of 0 and g + the waveform's highest z_b'' there, so G >= G(0) + G'(0) s - c s^2/2, which
+  // is concave: the interval is clear if that bound is positive at its end. Grows the interval
+  // after a clear one, halves it after a doubtful one: O(log(tau_max / dt)) looks.
+  double clear_of_base(double tau_max) const requires Scene::supports_free_flight {
+    const double g = s_.gravity();
+    double tau = 0.0, span = tau_max;
+    for (int k = 0; k < 256 && tau < tau_max; ++k) {
+      const double end = std::min(tau + span, tau_max), s = end - tau;
+      const double gap = s_.lowest_bottom(tau) - tap_->position(t_ + tau);
+      const double rate = s_.lowest_velocity(tau) - tap_->velocity(t_ + tau);
+      const double c = std::max(0.0, g + tap_->highest_acceleration(t_ + tau, t_ + end));
+      if (gap >= 0.0 && gap + rate * s - 0.5 * c * s * s > 0.0) {
+        tau = end;
+        span *= 2.0;
+      } else if (span > p_.dt) {
+        span *= 0.5;
+      } else {
+        break;
+      }
+    }
+    return tau;
   }
 
   void check(const ContactSweep& c, double e, double t, const char* phase) const {
