@@ -335,9 +335,9 @@ class DemEngine {
   }
 
   // The longest [0, tau] in [0, tau_max] over which the lowest particle provably stays above the
-  // moving base, to within a step. Their gap G(s) has G'' = -g - z_b'' >= -c on an interval, c the
-  // larger of 0 and g + the waveform's highest z_b'' there, so G >= G(0) + G'(0) s - c s^2/2, which
-  // is concave: the interval is clear if that bound is positive at its end. Grows the interval
+  // moving base, to within a step. Their gap G(s) has G'' = -g - z_b'' >= -c on an interval, c =
+  // g + the waveform's highest z_b'' there, so G >= G(0) + G'(0) s - c s^2/2: the interval is clear
+  // if that bound is positive at its lowest point. Grows the interval
   // after a clear one, halves it after a doubtful one: O(log(tau_max / dt)) looks.
   double clear_of_base(double tau_max) const requires Scene::supports_free_flight {
     const double g = s_.gravity();
@@ -346,8 +346,10 @@ class DemEngine {
       const double end = std::min(tau + span, tau_max), s = end - tau;
       const double gap = s_.lowest_bottom(tau) - tap_->position(t_ + tau);
       const double rate = s_.lowest_velocity(tau) - tap_->velocity(t_ + tau);
-      const double c = std::max(0.0, g + tap_->highest_acceleration(t_ + tau, t_ + end));
-      if (gap >= 0.0 && gap + rate * s - 0.5 * c * s * s > 0.0) {
+      const double c = g + tap_->highest_acceleration(t_ + tau, t_ + end);
+      // The bound's lowest point on [0, s]: its end, or its vertex where it is convex.
+      const double low = c >= 0.0 || rate >= 0.0 ? s : std::min(s, rate / c);
+      if (gap >= 0.0 && gap + rate * low - 0.5 * c * low * low > 0.0) {
         tau = end;
         span *= 2.0;
       } else if (span > p_.dt) {
