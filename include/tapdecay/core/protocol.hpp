@@ -127,28 +127,25 @@ struct RunControl {
   const Snapshot* resume = nullptr;
 };
 
-// The protocol's result so far, for a checkpoint.
+// The protocol's result so far, for a checkpoint: one list of fields, visited to save and to
+// restore (R is TapResult or const TapResult).
+template <class R, class F>
+void visit_result_fields(R& r, F&& f) {
+  f("at_rest", r.at_rest), f("tau_r", r.tau_r), f("e0", r.e0), f("e_max", r.e_max);
+  f("t_e_max", r.t_e_max), f("v_peak", r.v_peak), f("launch_velocity", r.launch_velocity);
+  f("launch_time", r.launch_time), f("final_rest_energy", r.final_rest_energy);
+  f("final_time", r.final_time), f("relax_converged", r.relax_converged);
+  f("relax_steps", r.relax_steps), f("relax_time", r.relax_time);
+  f("rest_kinetic", r.rest_kinetic), f("rest_elastic", r.rest_elastic);
+  f("relaxed_height", r.relaxed_height), f("rest_energy", r.rest_energy), f("rest_z", r.rest_z);
+}
 inline void save_result(Snapshot& s, const TapResult& r) {
-  const std::string p = "result.";
-  s.put(p + "at_rest", r.at_rest), s.put(p + "tau_r", r.tau_r), s.put(p + "e0", r.e0);
-  s.put(p + "e_max", r.e_max), s.put(p + "t_e_max", r.t_e_max), s.put(p + "v_peak", r.v_peak);
-  s.put(p + "launch_velocity", r.launch_velocity), s.put(p + "launch_time", r.launch_time);
-  s.put(p + "final_rest_energy", r.final_rest_energy), s.put(p + "final_time", r.final_time);
-  s.put(p + "relax_converged", r.relax_converged), s.put(p + "relax_steps", r.relax_steps);
-  s.put(p + "relax_time", r.relax_time), s.put(p + "rest_kinetic", r.rest_kinetic);
-  s.put(p + "rest_elastic", r.rest_elastic), s.put(p + "relaxed_height", r.relaxed_height);
-  s.put(p + "rest_energy", r.rest_energy), s.put(p + "rest_z", r.rest_z);
+  visit_result_fields(
+      r, [&](const char* name, const auto& v) { s.put(std::string("result.") + name, v); });
 }
 inline void restore_result(const Snapshot& s, TapResult& r) {
-  const std::string p = "result.";
-  s.get(p + "at_rest", r.at_rest), s.get(p + "tau_r", r.tau_r), s.get(p + "e0", r.e0);
-  s.get(p + "e_max", r.e_max), s.get(p + "t_e_max", r.t_e_max), s.get(p + "v_peak", r.v_peak);
-  s.get(p + "launch_velocity", r.launch_velocity), s.get(p + "launch_time", r.launch_time);
-  s.get(p + "final_rest_energy", r.final_rest_energy), s.get(p + "final_time", r.final_time);
-  s.get(p + "relax_converged", r.relax_converged), s.get(p + "relax_steps", r.relax_steps);
-  s.get(p + "relax_time", r.relax_time), s.get(p + "rest_kinetic", r.rest_kinetic);
-  s.get(p + "rest_elastic", r.rest_elastic), s.get(p + "relaxed_height", r.relaxed_height);
-  s.get(p + "rest_energy", r.rest_energy), s.get(p + "rest_z", r.rest_z);
+  visit_result_fields(r,
+                      [&](const char* name, auto& v) { s.get(std::string("result.") + name, v); });
 }
 
 // The state after a step, relative to the rest state.
