@@ -1,13 +1,9 @@
 tapdecay_test(app_sweep_test SOURCES test_run_sweep.cpp test_app_regressions.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 
-tapdecay_test(cli_test SOURCES test_cli.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
-target_compile_definitions(cli_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
-add_dependencies(cli_test tapdecay)
+tapdecay_test(cli_test SOURCES test_cli.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120 CLI)
 
 # Hostile input: limits, --set, ranges, run names, cg input (src/app/limits.cpp, src/core/case.cpp).
-tapdecay_test(cli_input_test SOURCES test_input_limits.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300)
-target_compile_definitions(cli_input_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
-add_dependencies(cli_input_test tapdecay)
+tapdecay_test(cli_input_test SOURCES test_input_limits.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300 CLI)
 
 tapdecay_test(app_bsr_engine_test SOURCES test_bsr_engine.cpp LIBS tapdecay_app LABEL physics)
 tapdecay_test(app_box3d_output_test SOURCES test_box3d_output.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
@@ -19,9 +15,5 @@ set_tests_properties(docs.generated PROPERTIES LABELS unit
   ENVIRONMENT "TAPDECAY=$<TARGET_FILE:tapdecay>")
 
 # The CLI's files on a full disk, with two processes at once, in a locked or moved sweep folder.
-tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
-target_compile_definitions(cli_files_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
-add_dependencies(cli_files_test tapdecay)
-tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
-target_compile_definitions(app_checkpoint_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
-add_dependencies(app_checkpoint_test tapdecay)
+tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120 CLI)
+tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120 CLI)

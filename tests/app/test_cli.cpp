@@ -12,77 +12,20 @@
 #include <string>
 #include <vector>
 
+#include "support/cli.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/core/case.hpp"
-
-#ifndef TAPDECAY_CLI
-#error "TAPDECAY_CLI must give the path of the tapdecay binary"
-#endif
 
 namespace tapdecay {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using Result = test::CliResult;
+using test::contains;
+using test::slurp;
 
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class Cli : public ::testing::Test {
- protected:
-  void SetUp() override {
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() /
-           ("tapdecay_cli_test_" + std::to_string(rd()) + "_" + std::to_string(rd()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  // Runs `tapdecay ARGS` with stdout and stderr captured in files.
-  Result run(const std::string& args) const {
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    const std::string cmd = std::string("'") + TAPDECAY_CLI + "' " + args + " >'" + out.string() +
-                            "' 2>'" + err.string() + "' </dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-  }
-
-  // A case file in the temp folder, writing its outputs to dir/out.
-  fs::path write_case(const std::string& name, const std::string& extra = "") const {
-    const fs::path file = dir_ / name;
-    std::ofstream f(file);
-    f << "[scene]\nn_particles = 3\n[contact]\nrestitution = 0.5\n[tap]\namplitude_over_d = 0.3\n"
-         "[protocol]\nmax_time = 2.0\n[output]\ndirectory = \""
-      << out_dir().string() << "\"\nsample_interval = 1e-2\n"
-      << extra;
-    return file;
-  }
-  fs::path out_dir() const { return dir_ / "out"; }
-
-  fs::path dir_;
-};
-
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << part << "' not found in:\n" << text;
-}
+class Cli : public test::CliTest {};
 
 TEST_F(Cli, BadKeyExitsTwoNamesKeyAndSuggestionAndWritesNothing) {
   const fs::path file = dir_ / "bad.toml";

@@ -17,83 +17,37 @@
 #include <thread>
 #include <vector>
 
+#include "support/cli.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/io/files.hpp"
 #include "tapdecay/io/hdf5.hpp"
-
-#ifndef TAPDECAY_CLI
-#error "TAPDECAY_CLI must give the path of the tapdecay binary"
-#endif
 
 namespace tapdecay {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;   // the exit code; -1 if killed by a signal
-  int signal = 0;  // the signal that ended it, if any
-  std::string out, err;
-};
+using Result = test::CliResult;
+using test::contains;
+using test::slurp;
 
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << part << "' not found in:\n" << text;
-}
-
-class CliFiles : public ::testing::Test {
+class CliFiles : public test::CliTest {
  protected:
-  void SetUp() override {
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() /
-           ("tapdecay_cli_files_" + std::to_string(rd()) + "_" + std::to_string(rd()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-
-  // Runs `tapdecay ARGS` after the shell command `setup` (e.g. "ulimit -f 60"), capturing
-  // stdout and stderr; `tag` keeps the capture files of runs at once apart.
+  CliFiles() : CliTest("tapdecay_cli_files_") {}
+  // `tapdecay ARGS` after the shell command `setup` (e.g. "ulimit -f 60"); `tag` keeps the
+  // capture files of runs at once apart.
   Result run(const std::string& args, const std::string& setup = "",
              const std::string& tag = "") const {
-    const fs::path out = dir_ / ("stdout" + tag), err = dir_ / ("stderr" + tag);
-    const std::string cmd = (setup.empty() ? "" : setup + "; ") + "'" + TAPDECAY_CLI + "' " + args +
-                            " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
-    const int status = std::system(cmd.c_str());
-    Result r;
-    // sh reports a child killed by a signal as exit code 128 + signal.
-    if (status != -1 && WIFEXITED(status)) {
-      r.code = WEXITSTATUS(status);
-      if (r.code > 128) r.signal = r.code - 128, r.code = -1;
-    }
-    r.out = slurp(out);
-    r.err = slurp(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
+    test::CliOptions o;
+    o.setup = setup;
+    o.tag = tag;
+    return CliTest::run(args, o);
   }
-
-  // A small case writing to dir/out; its run file holds ~150 kB (trajectories every 1e-4 s).
+  // A small case whose run file holds ~150 kB (trajectories every 1e-4 s).
   fs::path write_case(const std::string& name, const std::string& extra = "") const {
-    const fs::path file = dir_ / name;
-    std::ofstream f(file);
-    f << "[scene]\nn_particles = 3\n[contact]\nrestitution = 0.5\n[tap]\namplitude_over_d = 0.3\n"
-         "[protocol]\nmax_time = 2.0\n[output]\ndirectory = \""
-      << out_dir().string() << "\"\nsample_interval = 1e-4\ntrajectories = true\n"
-      << extra;
-    return file;
+    return CliTest::write_case(name, extra, 1e-4, "trajectories = true\n");
   }
-  fs::path out_dir() const { return dir_ / "out"; }
 
   // The files under a folder (relative names, sorted), the lock file aside.
   static std::vector<std::string> files_in(const fs::path& folder) {
@@ -111,8 +65,6 @@ class CliFiles : public ::testing::Test {
       return n.find(part) != std::string::npos;
     }));
   }
-
-  fs::path dir_;
 };
 
 const std::string kTwoPoints = "[sweep.vary]\n\"scene.n_particles\" = [2, 3]\n";

@@ -13,74 +13,29 @@
 #include <sstream>
 #include <string>
 
+#include "support/cli.hpp"
 #include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/run.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
-
-#ifndef TAPDECAY_CLI
-#error "TAPDECAY_CLI must give the path of the tapdecay binary"
-#endif
 
 namespace tapdecay {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string err;
-  double seconds = 0.0;
-};
+using Result = test::CliResult;
+using test::contains;
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << part << "' not in:\n" << text;
-}
-
-class HostileInput : public ::testing::Test {
+class HostileInput : public test::CliTest {
  protected:
-  void SetUp() override {
-    std::random_device rd;
-    dir_ = fs::temp_directory_path() /
-           ("tapdecay_hostile_" + std::to_string(rd()) + "_" + std::to_string(rd()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(dir_, ec);
-  }
-  // `tapdecay ARGS` (a shell command line), its exit code, stderr and wall time; stdout dropped.
+  HostileInput() : CliTest("tapdecay_hostile_") {}
+  // `tapdecay ARGS`, killed after 60 s: a refusal must come at once.
   Result run(const std::string& args) const {
-    const fs::path err = dir_ / "stderr.txt";
-    const std::string cmd = "timeout 60 '" + std::string(TAPDECAY_CLI) + "' " + args +
-                            " >/dev/null 2>'" + err.string() + "' </dev/null";
-    const auto start = std::chrono::steady_clock::now();
-    const int status = std::system(cmd.c_str());
-    Result r;
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    r.code = status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream in(err);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    r.err = ss.str();
-    return r;
+    test::CliOptions o;
+    o.timeout_s = 60;
+    return CliTest::run(args, o);
   }
-  // A small column case writing to out_dir().
-  fs::path write_case(const std::string& name, const std::string& extra = "") const {
-    const fs::path file = dir_ / name;
-    std::ofstream f(file);
-    f << "[scene]\nn_particles = 3\n[contact]\nrestitution = 0.5\n[tap]\namplitude_over_d = 0.3\n"
-         "[protocol]\nmax_time = 2.0\n[output]\ndirectory = \""
-      << out_dir().string() << "\"\nsample_interval = 1e-2\n"
-      << extra;
-    return file;
-  }
-  fs::path out_dir() const { return dir_ / "out"; }
-  std::string out_set() const { return " --set 'output.directory=\"" + out_dir().string() + "\"'"; }
-  std::string q(const fs::path& p) const { return "'" + p.string() + "'"; }
-
-  fs::path dir_;
 };
 
 // Finding 1: a case file that is a device, unreadable, deeply nested or too big.

@@ -12,11 +12,8 @@
 #include <sstream>
 #include <string>
 
+#include "support/cli.hpp"
 #include "tapdecay/app/run.hpp"
-
-#ifndef TAPDECAY_CLI
-#error "TAPDECAY_CLI must give the path of the tapdecay binary"
-#endif
 
 namespace tapdecay::bridge_test {
 
@@ -38,19 +35,11 @@ class RunFolder : public ::testing::Test {
     app::run_case(c, o);
     return o.file;
   }
-  // `tapdecay ARGS` with stdout discarded; returns the exit code, stderr into *err.
+  // `tapdecay ARGS`; returns the exit code, stderr into *err.
   int cli(const std::string& args, std::string* err = nullptr) const {
-    const std::filesystem::path e = dir_ / "stderr.txt";
-    const std::string cmd = std::string("'") + TAPDECAY_CLI + "' " + args + " >/dev/null 2>'" +
-                            e.string() + "' </dev/null";
-    const int status = std::system(cmd.c_str());
-    if (err) {
-      std::ifstream in(e);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      *err = ss.str();
-    }
-    return status != -1 && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    const test::CliResult r = test::run_cli(args, dir_);
+    if (err) *err = r.err;
+    return r.code;
   }
   std::filesystem::path dir_;
 };
