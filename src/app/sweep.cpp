@@ -12,10 +12,13 @@
 #include <sstream>
 #include <thread>
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/app/limits.hpp"
+#include "tapdecay/app/shard.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/io/files.hpp"
 #include "tapdecay/io/hdf5.hpp"
@@ -516,13 +519,13 @@ std::vector<core::Value> point_values(const core::SweepSpec& spec, std::size_t p
   return swept;
 }
 
-// The tasks: every point of the product times every ensemble member, each prepared (validated,
-// its scene built) before anything runs, so that a bad value stops the sweep up front.
-std::vector<PreparedRun> plan_runs(const core::Case& c, SweepResult& res) {
+}  // namespace
+
+SweepPlan plan_sweep(const core::Case& c) {
   const core::SweepSpec& spec = c.sweep();
   const std::size_t members = static_cast<std::size_t>(spec.ensemble);
-  std::vector<PreparedRun> prepared;
-  std::set<std::string> warnings;
+  SweepPlan plan;
+  for (const auto& a : spec.axes) plan.keys.push_back(a.key);
   const core::Case base = c.without_sweep();
   for (std::size_t p = 0; p < spec.point_count(); ++p) {
     const std::vector<core::Value> swept = point_values(spec, p);
@@ -538,36 +541,72 @@ std::vector<PreparedRun> plan_runs(const core::Case& c, SweepResult& res) {
       // Multi-column scenes: each member is also its own random packing.
       if (members > 1 && run.string("scene.type") != "column1d")
         run = run.with("packing.seed", run.integer("packing.seed") + static_cast<std::int64_t>(m));
-      prepared.push_back(prepare(run));
-      for (const auto& w : prepared.back().warnings) warnings.insert(w);
+      plan.cases.push_back(std::move(run));
       SweepRunRow row;
       row.point = p;
       row.member = m;
       row.swept = swept;
       row.file = std::filesystem::path("runs") / fmt::format("p{:04d}_m{:02d}.h5", p, m);
-      res.runs.push_back(row);
+      plan.rows.push_back(std::move(row));
     }
   }
+  return plan;
+}
+
+std::string sweep_hash(const core::Case& c) {
+  const core::SweepSpec& spec = c.sweep();
+  std::string text = "case_hash = " + case_hash(c) + "\n";
+  for (const auto& a : spec.axes) {
+    text += a.key + " = [";
+    for (const auto& v : a.values) text += core::format_value(v) + ", ";
+    text += "]\n";
+  }
+  text += fmt::format("ensemble = {}\nperturbation = {:.17g}\n", spec.ensemble, spec.perturbation);
+  return io::fnv1a64_hex(text);
+}
+
+std::optional<RunRecord> reusable_record(const std::filesystem::path& file,
+                                         const std::string& hash) {
+  if (!std::filesystem::exists(file)) return std::nullopt;
+  try {
+    if (read_case_hash(file) != hash) return std::nullopt;
+    RunRecord r = read_run_record(file);
+    // A guard stopped it (RunStopped): failed, as when it ran.
+    if (!r.message.empty()) r.status = "failed";
+    return r;
+  } catch (const std::exception&) {
+    return std::nullopt;  // an unreadable file: not a run of this case
+  }
+}
+
+namespace {
+
+// The tasks: every run of the plan, each prepared (validated, its scene built) before anything
+// runs, so that a bad value stops the sweep up front.
+std::vector<PreparedRun> plan_runs(const core::Case& c, SweepResult& res) {
+  SweepPlan plan = plan_sweep(c);
+  std::vector<PreparedRun> prepared;
+  std::set<std::string> warnings;
+  for (const auto& run : plan.cases) {
+    prepared.push_back(prepare(run));
+    for (const auto& w : prepared.back().warnings) warnings.insert(w);
+  }
+  res.runs = std::move(plan.rows);
   for (const auto& w : warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return prepared;
 }
 
 // A complete run file of the same case (its case_hash, wherever the folder now lives) is read back
 // instead of running the point again (unless forced); a failing run, its file's write included, is
-// recorded as failed, with its message, and does not stop the others.
+// recorded as failed, with its message, and does not stop the others. A run a guard stopped
+// (RunStopped) is failed with its file's record, as it reads back.
 void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesystem::path& file,
                   bool force, double checkpoint_every = 0.0) {
-  if (!force && std::filesystem::exists(file)) {
-    try {
-      if (read_case_hash(file) == case_hash(run.c)) {
-        row.record = read_run_record(file);
-        // A guard stopped it (RunStopped): failed, as when it ran.
-        if (!row.record.message.empty()) row.record.status = "failed";
-        row.reused = true;
-        return;
-      }
-    } catch (const std::exception&) {
-      // An unreadable or foreign file: run the point again.
+  if (!force) {
+    if (auto done = reusable_record(file, case_hash(run.c))) {
+      row.record = std::move(*done);
+      row.reused = true;
+      return;
     }
   }
   try {
@@ -582,6 +621,9 @@ void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesyste
     row.record = run_case(run, o);
     std::error_code ec;  // a checkpoint of another case is of no use once the point is done
     std::filesystem::remove(checkpoint_path(file), ec);
+  } catch (const RunStopped& e) {
+    row.record = e.record;
+    row.record.status = "failed";
   } catch (const std::exception& e) {
     row.record = RunRecord{};
     row.record.status = "failed";
@@ -590,7 +632,8 @@ void run_or_reuse(SweepRunRow& row, const PreparedRun& run, const std::filesyste
   }
 }
 
-void report_run(const SweepResult& res, const SweepRunRow& row, std::size_t k, bool members) {
+void report_run(const SweepResult& res, const SweepRunRow& row, std::size_t k, std::size_t total,
+                bool members) {
   std::string where;
   for (std::size_t a = 0; a < res.keys.size(); ++a) {
     if (!where.empty()) where += ' ';
@@ -600,31 +643,93 @@ void report_run(const SweepResult& res, const SweepRunRow& row, std::size_t k, b
   }
   if (members) where += fmt::format(" m={}", row.member);
   if (row.record.status == "failed")
-    std::fprintf(stderr, "[%zu/%zu] %s FAILED: %s\n", k, res.runs.size(), where.c_str(),
+    std::fprintf(stderr, "[%zu/%zu] %s FAILED: %s\n", k, total, where.c_str(),
                  row.record.message.c_str());
   else
-    std::fprintf(stderr, "[%zu/%zu] %s tau_r = %.5g s%s\n", k, res.runs.size(), where.c_str(),
+    std::fprintf(stderr, "[%zu/%zu] %s tau_r = %.5g s%s\n", k, total, where.c_str(),
                  row.record.tau_r, row.reused ? " (done before)" : "");
 }
 
-// The sweep's folder, created and locked for this process (a second sweep into it refuses, or waits
-// with `wait`); the part files of writers that died in it are removed.
-std::unique_ptr<io::FolderLock> lock_folder(const std::filesystem::path& folder, bool wait) {
+// The part files of dead writers among these names (a shard's own run files, checkpoints and
+// manifest): the other shards in the folder may be writing from other machines, where their pid
+// means nothing here.
+void remove_stale_parts_of(const std::filesystem::path& folder,
+                           const std::set<std::string>& targets) {
   std::error_code ec;
-  std::filesystem::create_directories(folder, ec);
-  if (ec) io::throw_write_error(folder, "cannot create the folder: " + ec.message());
-  auto lock = std::make_unique<io::FolderLock>(folder, wait, [&](long pid) {
-    const std::string who = pid > 0 ? "process " + std::to_string(pid) : "another process";
-    std::fprintf(stderr, "waiting for %s, which is writing into %s\n", who.c_str(), folder.c_str());
-  });
-  std::filesystem::create_directories(folder / "runs", ec);
-  if (ec) io::throw_write_error(folder / "runs", "cannot create the folder: " + ec.message());
-  io::remove_stale_parts(folder);
-  io::remove_stale_parts(folder / "runs");
-  return lock;
+  for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
+    if (!io::is_part_file(e.path())) continue;
+    std::string stem = e.path().filename().string();  // TARGET.<pid>-<n>.part
+    stem.resize(stem.size() - std::string_view(".part").size());
+    const auto dot = stem.rfind('.');
+    const long pid = io::part_writer(e.path());
+    if (dot == std::string::npos || !targets.contains(stem.substr(0, dot)) || pid == ::getpid() ||
+        io::process_alive(pid))
+      continue;
+    std::filesystem::remove(e.path(), ec);
+  }
+}
+
+// Runs res.runs[i] for each i of `todo` on `jobs` threads.
+void run_pool(SweepResult& res, const std::vector<PreparedRun>& prepared,
+              const std::vector<std::size_t>& todo, const SweepOptions& options, int jobs,
+              bool members) {
+  jobs = std::max(1, std::min<int>(jobs, static_cast<int>(todo.size())));
+  std::atomic<std::size_t> next{0}, finished{0};
+  std::mutex print;
+  auto worker = [&] {
+    for (std::size_t t = next++; t < todo.size(); t = next++) {
+      SweepRunRow& row = res.runs[todo[t]];
+      run_or_reuse(row, prepared[todo[t]], res.folder / row.file, options.force,
+                   options.checkpoint_every);
+      const std::size_t k = ++finished;
+      if (!options.quiet || row.record.status == "failed") {
+        std::lock_guard<std::mutex> lock(print);
+        report_run(res, row, k, todo.size(), members);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
 }
 
 }  // namespace
+
+std::unique_ptr<io::FolderLock> lock_sweep_folder(const std::filesystem::path& folder, bool wait,
+                                                  const ShardAssignment* shard) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) io::throw_write_error(folder, "cannot create the folder: " + ec.message());
+  auto lock = std::make_unique<io::FolderLock>(
+      folder, wait,
+      [&](long pid) {
+        const std::string who = pid > 0 ? "process " + std::to_string(pid) : "another process";
+        std::fprintf(stderr, "waiting for %s, which is writing into %s\n", who.c_str(),
+                     folder.c_str());
+      },
+      shard ? io::FolderLock::Mode::shared : io::FolderLock::Mode::exclusive);
+  std::filesystem::create_directories(folder / "runs", ec);
+  if (ec) io::throw_write_error(folder / "runs", "cannot create the folder: " + ec.message());
+  if (!shard) {
+    io::remove_stale_parts(folder);
+    io::remove_stale_parts(folder / "runs");
+    return lock;
+  }
+  std::set<std::string> mine{shard->manifest.filename().string()};
+  for (const auto& f : shard->files) {
+    mine.insert(f.filename().string());
+    mine.insert(checkpoint_path(f).filename().string());
+  }
+  remove_stale_parts_of(folder, mine);
+  remove_stale_parts_of(folder / "runs", mine);
+  return lock;
+}
+
+void finish_sweep(const core::Case& c, SweepResult& res) {
+  res.points = aggregate_points(res.keys, res.runs);
+  res.fits = fit_points(res.keys, res.points);
+  write_results(res.folder, c, res);
+}
 
 SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   const auto start = std::chrono::steady_clock::now();
@@ -634,30 +739,23 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
   for (const auto& a : spec.axes) res.keys.push_back(a.key);
   check_sweep_limits(c);  // limits.hpp: before the folder or any run exists
   const std::vector<PreparedRun> prepared = plan_runs(c, res);  // bad input: nothing written
-  const std::unique_ptr<io::FolderLock> folder_lock = lock_folder(res.folder, options.wait);
+  std::optional<ShardAssignment> shard;
+  std::vector<std::size_t> todo(res.runs.size());
+  std::iota(todo.begin(), todo.end(), std::size_t{0});
+  if (options.shard.count > 0) {
+    shard = assign_shard(c, prepared, res, options.shard);
+    todo = shard->runs;
+  }
+  const std::unique_ptr<io::FolderLock> folder_lock =
+      lock_sweep_folder(res.folder, options.wait, shard ? &*shard : nullptr);
+  if (shard) write_shard_manifest(*shard, res);  // planned: a killed shard still names its runs
 
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(spec.jobs);
   if (jobs <= 0) jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  jobs = std::min<int>(jobs, static_cast<int>(res.runs.size()));
-  std::atomic<std::size_t> next{0}, finished{0};
-  std::mutex print;
-  auto worker = [&] {
-    for (std::size_t i = next++; i < res.runs.size(); i = next++) {
-      SweepRunRow& row = res.runs[i];
-      run_or_reuse(row, prepared[i], res.folder / row.file, options.force,
-                   options.checkpoint_every);
-      const std::size_t k = ++finished;
-      if (!options.quiet || row.record.status == "failed") {
-        std::lock_guard<std::mutex> lock(print);
-        report_run(res, row, k, spec.ensemble > 1);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  run_pool(res, prepared, todo, options, jobs, spec.ensemble > 1);
 
-  for (const auto& r : res.runs) {
+  for (std::size_t i : todo) {
+    const SweepRunRow& r = res.runs[i];
     if (r.record.status == "failed")
       ++res.failed;
     else if (r.reused)
@@ -665,10 +763,15 @@ SweepResult run_sweep(const core::Case& c, const SweepOptions& options) {
     else
       ++res.ran;
   }
-  res.points = aggregate_points(res.keys, res.runs);
-  res.fits = fit_points(res.keys, res.points);
+  if (shard) {
+    shard->complete = true;
+    write_shard_manifest(*shard, res);
+    std::vector<SweepRunRow> mine;
+    for (std::size_t i : todo) mine.push_back(std::move(res.runs[i]));
+    res.runs = std::move(mine);
+  }
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  write_results(res.folder, c, res);
+  if (!shard) finish_sweep(c, res);
   return res;
 }
 

@@ -4,6 +4,8 @@
 //   tapdecay run --resume CHECKPOINT [CASE.toml]      a killed run continued from its checkpoint
 //   tapdecay sweep CASE.toml [--jobs N] [--force]     a sweep: run files + results table + fits
 //     [--checkpoint-every S]                          points checkpoint; a rerun resumes them
+//     [--shard I/N]                                   only shard I of N: run files + manifest
+//   tapdecay merge DIR... [-o OUT]                    the shards' folders -> the sweep's tables
 //   tapdecay theory [CASE.toml] [--n LIST] [--json]   the paper's predictions for a case
 //   tapdecay fit TABLE.csv [--absolute-sigma]         Eq. 5 fitted to (n, tau, sigma) sets, JSON
 //   tapdecay check CASE.toml                          validate and print the resolved case
@@ -27,6 +29,7 @@
 #include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/progress.hpp"
 #include "tapdecay/app/run.hpp"
+#include "tapdecay/app/shard.hpp"
 #include "tapdecay/app/sweep.hpp"
 #include "tapdecay/bridge/continuum.hpp"
 #include "tapdecay/bridge/record.hpp"
@@ -134,20 +137,37 @@ int cmd_run(const std::string& file, const std::vector<std::string>& sets, bool 
 }
 
 int cmd_sweep(const std::string& file, const std::vector<std::string>& sets, int jobs, bool force,
-              bool quiet, bool wait, double checkpoint_every) {
+              bool quiet, bool wait, double checkpoint_every, const std::string& shard) {
   check_interval(checkpoint_every);
+  app::SweepOptions so{jobs, quiet, force, wait};
+  if (!shard.empty()) so.shard = app::parse_shard(shard);  // before the case: nothing is read
   const core::Case c = load(file, sets);
   if (c.sweep().axes.empty())
     throw InputError({file + ": no [sweep.vary] section; nothing to sweep (see docs/cases.md)"});
-  std::fprintf(stderr, "sweep %s: %zu points x %lld members -> %s\n", file.c_str(),
-               c.sweep().point_count(), static_cast<long long>(c.sweep().ensemble),
-               app::sweep_folder(c).c_str());
-  app::SweepOptions so{jobs, quiet, force, wait};
+  std::fprintf(stderr, "sweep %s%s: %zu points x %lld members -> %s\n", file.c_str(),
+               shard.empty() ? "" : (", shard " + shard).c_str(), c.sweep().point_count(),
+               static_cast<long long>(c.sweep().ensemble), app::sweep_folder(c).c_str());
   so.checkpoint_every = checkpoint_every;
   const app::SweepResult r = app::run_sweep(c, so);
-  std::printf("%s", app::format_fits(r.fits).c_str());
+  if (shard.empty()) std::printf("%s", app::format_fits(r.fits).c_str());
   std::printf("%zu runs: %zu ran, %zu done before, %zu failed; wall time %.1f s\n", r.runs.size(),
               r.ran, r.reused, r.failed, r.wall_time_s);
+  if (shard.empty())
+    std::printf("wrote %s\n", (r.folder / "results.h5").c_str());
+  else
+    std::printf("wrote %s (tables: `tapdecay merge` once every shard is done)\n",
+                app::shard_manifest_path(r.folder, so.shard).c_str());
+  return r.failed ? kExitRuntime : kExitOk;
+}
+
+// `tapdecay merge`: the shards' folders into one sweep folder (app/shard.hpp, docs/output.md).
+int cmd_merge(const std::vector<std::string>& dirs, const std::string& out, bool quiet) {
+  std::vector<std::filesystem::path> folders(dirs.begin(), dirs.end());
+  app::MergeOptions mo{out, quiet};
+  const app::SweepResult r = app::merge_sweep(folders, mo);
+  if (!quiet) std::printf("%s", app::format_fits(r.fits).c_str());
+  std::printf("merged %zu runs from %zu folders: %zu failed\n", r.runs.size(), folders.size(),
+              r.failed);
   std::printf("wrote %s\n", (r.folder / "results.h5").c_str());
   return r.failed ? kExitRuntime : kExitOk;
 }
@@ -312,6 +332,8 @@ struct Options {
   int jobs = 0;
   bool force = false, quiet = false, markdown = false, wait = false;
   CheckpointArgs checkpoint;
+  std::string shard, merge_out;
+  std::vector<std::string> merge_dirs;
   double launch_factor = 0.0, packing_fraction = 0.0;
   bool theory_json = false, theory_eval = false, absolute_sigma = false;
   std::string fit_table;
@@ -324,7 +346,7 @@ struct Options {
 };
 
 struct Subcommands {
-  CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
+  CLI::App *run, *sweep, *merge, *theory, *fit, *check, *schema, *cg;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -368,7 +390,22 @@ CLI::App* add_sweep(CLI::App& app, Options& o) {
   sweep->add_option("--checkpoint-every", o.checkpoint.every,
                     "Each running point checkpoints every S seconds of wall time "
                     "(runs/NAME.checkpoint.h5); a rerun resumes the points that have one");
+  sweep->add_option("--shard", o.shard,
+                    "I/N: run only shard I of N (a deterministic, cost-balanced share of the "
+                    "runs) and write its manifest, not the tables (then `tapdecay merge`)");
   return sweep;
+}
+
+CLI::App* add_merge(CLI::App& app, Options& o) {
+  auto* merge = app.add_subcommand(
+      "merge", "Build a sharded sweep's tables and fits from its shards' folders (docs/output.md)");
+  merge->add_option("dirs", o.merge_dirs, "The shards' sweep folders (one shared, or several)")
+      ->required();
+  merge->add_option("-o,--output", o.merge_out,
+                    "The merged sweep folder (default: the first DIR); the run files are linked "
+                    "or copied into it");
+  merge->add_flag("-q,--quiet", o.quiet, "No fits printed");
+  return merge;
 }
 
 CLI::App* add_theory(CLI::App& app, Options& o) {
@@ -444,7 +481,8 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 int dispatch(const Subcommands& sub, Options& o) {
   if (*sub.run) return cmd_run(o.file, o.sets, o.quiet, o.checkpoint);
   if (*sub.sweep)
-    return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet, o.wait, o.checkpoint.every);
+    return cmd_sweep(o.file, o.sets, o.jobs, o.force, o.quiet, o.wait, o.checkpoint.every, o.shard);
+  if (*sub.merge) return cmd_merge(o.merge_dirs, o.merge_out, o.quiet);
   if (*sub.theory)
     return cmd_theory(o.file, o.sets, o.n_list, o.launch_factor, o.packing_fraction, o.theory_json,
                       o.theory_eval);
@@ -474,6 +512,7 @@ int main(int argc, char** argv) {
   Subcommands sub{};
   sub.run = add_run(app, o);
   sub.sweep = add_sweep(app, o);
+  sub.merge = add_merge(app, o);
   sub.theory = add_theory(app, o);
   sub.fit = add_fit(app, o);
   sub.check = add_case_subcommand(app, o, "check", "Validate a case and print it fully resolved");

@@ -162,11 +162,12 @@ long lock_holder(const fs::path& folder) {
 }
 
 FolderLock::FolderLock(const fs::path& folder, bool wait,
-                       const std::function<void(long pid)>& on_wait) {
+                       const std::function<void(long pid)>& on_wait, Mode mode) {
   const fs::path file = folder / kFileName;
+  const int how = mode == Mode::shared ? LOCK_SH : LOCK_EX;
   fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw_write_error(file, "cannot open the lock: " + os_reason(errno));
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+  if (::flock(fd_, how | LOCK_NB) != 0) {
     const int err = errno;
     if (err != EWOULDBLOCK) {
       ::close(fd_);
@@ -183,7 +184,7 @@ FolderLock::FolderLock(const fs::path& folder, bool wait,
     }
     if (on_wait) on_wait(holder);
     int r;
-    while ((r = ::flock(fd_, LOCK_EX)) != 0 && errno == EINTR) {
+    while ((r = ::flock(fd_, how)) != 0 && errno == EINTR) {
     }
     if (r != 0) {
       const int e = errno;

@@ -25,3 +25,12 @@ add_dependencies(cli_files_test tapdecay)
 tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 target_compile_definitions(app_checkpoint_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(app_checkpoint_test tapdecay)
+# Sweeps in shards and their merge, through the CLI (src/app/shard.cpp, merge.cpp).
+tapdecay_test(app_shard_test SOURCES test_shard.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300)
+target_compile_definitions(app_shard_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(app_shard_test tapdecay)
+# scripts/hosts-sweep.sh (3 local shards, xargs) and scripts/slurm-sweep.sh (fake SLURM_* and sbatch)
+# against the one-machine sweep (~5 s).
+add_test(NAME app.sweep_scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_scripts_test.sh
+  $<TARGET_FILE:tapdecay>)
+set_tests_properties(app.sweep_scripts PROPERTIES LABELS unit TIMEOUT 120)

@@ -1,11 +1,14 @@
 // Sweeps: every point of the case's [sweep.vary] product, each run sweep.ensemble times, in
 // parallel; one results table (HDF5 and CSV); points already done are read back, not rerun; a
 // failing point is reported and does not stop the others. When scene.n_particles is swept, Eq. 5 is
-// fitted per data set.
+// fitted per data set. A sweep can also run as shards on several machines (--shard I/N) and be
+// merged (app/shard.hpp).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -14,7 +17,19 @@
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/io/table.hpp"
 
+namespace tapdecay::io {
+class FolderLock;
+}
+
 namespace tapdecay::app {
+
+struct ShardAssignment;  // app/shard.hpp
+
+// One of `count` shards of a sweep (`--shard index/count`, index 1..count); count 0: the whole
+// sweep (app/shard.hpp).
+struct Shard {
+  std::size_t index = 0, count = 0;
+};
 
 struct SweepOptions {
   int jobs = 0;        // 0: the case's sweep.jobs, then all cores
@@ -24,6 +39,8 @@ struct SweepOptions {
   // Each running point checkpoints every this many seconds of wall time (0: never); a point with
   // a checkpoint of its case resumes from it (app/checkpoint.hpp).
   double checkpoint_every = 0.0;
+  // Run only this shard's runs and write its manifest, not the tables (app/shard.hpp).
+  Shard shard{};
 };
 
 struct SweepRunRow {
@@ -81,7 +98,37 @@ struct SweepResult {
 // The folder of a sweep: output.directory/output.name.
 std::filesystem::path sweep_folder(const core::Case& c);
 
+// A shard's result: `runs` holds its runs only, and no points or fits.
 SweepResult run_sweep(const core::Case& c, const SweepOptions& options);
+
+// Every run of the sweep, point-major (first axis slowest, then the members): its row (point,
+// member, swept values, file; no record yet) and its case, not yet prepared.
+struct SweepPlan {
+  std::vector<std::string> keys;
+  std::vector<SweepRunRow> rows;
+  std::vector<core::Case> cases;
+};
+SweepPlan plan_sweep(const core::Case& c);
+
+// The record of a complete run file of this case (its case_hash), as a sweep reuses it (a run a
+// guard stopped reads as failed); empty for a missing, unreadable or foreign file.
+std::optional<RunRecord> reusable_record(const std::filesystem::path& file,
+                                         const std::string& hash);
+
+// From res.runs (every run of the sweep, in plan order, each with its record): the points, the fits
+// and the tables in res.folder (results.h5, results.csv, runs.csv). What `tapdecay sweep` ends with
+// and `tapdecay merge` writes from the shards' run files.
+void finish_sweep(const core::Case& c, SweepResult& res);
+
+// The sweep's folder, created and locked for this process (a second sweep or a merge into it
+// refuses, or waits with `wait`); the part files of writers that died in it are removed. The shards
+// of a sweep share the lock (each runs other runs) and each removes only its own stale parts.
+std::unique_ptr<io::FolderLock> lock_sweep_folder(const std::filesystem::path& folder, bool wait,
+                                                  const ShardAssignment* shard = nullptr);
+
+// A hash (16 hex digits) of what decides a sweep's runs: the case_hash of its base case and the
+// sweep's axes, ensemble and perturbation (not sweep.jobs, not where the folder lies).
+std::string sweep_hash(const core::Case& c);
 
 // Aggregation and fits from run rows (also used on tables read back).
 std::vector<SweepPointRow> aggregate_points(const std::vector<std::string>& keys,

@@ -56,10 +56,13 @@ std::string fnv1a64_hex(std::string_view text);
 class FolderLock {
  public:
   static constexpr std::string_view kFileName = ".tapdecay.lock";
+  // exclusive: one holder (a sweep, a merge); shared: any number of holders at once, and no
+  // exclusive one (the shards of a sweep writing into one folder).
+  enum class Mode { exclusive, shared };
   // Takes the lock. Held by another process: with `wait`, calls on_wait(pid) once and blocks until
   // it is free; without, throws FolderBusy naming the folder and the holder's pid.
   FolderLock(const std::filesystem::path& folder, bool wait,
-             const std::function<void(long pid)>& on_wait = {});
+             const std::function<void(long pid)>& on_wait = {}, Mode mode = Mode::exclusive);
   ~FolderLock();
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;
