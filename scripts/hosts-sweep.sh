@@ -33,11 +33,11 @@ while getopts "n:j:H:h" opt; do
     n) shards=$OPTARG ;;
     j) jobs=$OPTARG ;;
     H) hostfile=$OPTARG ;;
-    *) sed -n '2,26p' "$0" >&2; exit 2 ;;
+    *) sed -n '2,22p' "$0" >&2; exit 2 ;;
   esac
 done
 shift $((OPTIND - 1))
-if [[ $# -lt 1 ]]; then sed -n '2,26p' "$0" >&2; exit 2; fi
+if [[ $# -lt 1 ]]; then sed -n '2,22p' "$0" >&2; exit 2; fi
 case_file=$1
 shift
 
