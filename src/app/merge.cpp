@@ -13,11 +13,16 @@ namespace {
 namespace fs = std::filesystem;
 
 // The sweep the folders hold: every manifest's sweep hash must be the first's, and its case must
-// read here as it did where the shard ran.
-core::Case sweep_case(const std::vector<fs::path>& folders, std::vector<ShardManifest>& manifests) {
-  for (const auto& d : folders) {
-    if (!fs::is_directory(d)) throw InputError({"merge: '" + d.string() + "' is not a folder"});
-    for (const auto& m : shard_manifests(d)) manifests.push_back(read_shard_manifest(m));
+// read here as it did where the shard ran. folder_of[k]: the folder of manifests[k].
+core::Case sweep_case(const std::vector<fs::path>& folders, std::vector<ShardManifest>& manifests,
+                      std::vector<std::size_t>& folder_of) {
+  for (std::size_t d = 0; d < folders.size(); ++d) {
+    if (!fs::is_directory(folders[d]))
+      throw InputError({"merge: '" + folders[d].string() + "' is not a folder"});
+    for (const auto& m : shard_manifests(folders[d])) {
+      manifests.push_back(read_shard_manifest(m));
+      folder_of.push_back(d);
+    }
   }
   if (manifests.empty())
     throw InputError(
@@ -52,24 +57,24 @@ struct Copy {
   RunRecord record;
 };
 
+// Per folder: the runs its manifests record as failed, with their messages.
+using Failures = std::vector<std::map<std::int64_t, std::string>>;
+
 // The copies of run i: a run file of its case in each folder, else the failure a manifest in
 // that folder records for it. `foreign` collects files of its name that are of another case.
 std::vector<Copy> copies_of(const SweepPlan& plan, std::size_t i, const std::string& hash,
-                            const std::vector<fs::path>& folders,
-                            const std::map<fs::path, std::map<std::int64_t, std::string>>& failed,
+                            const std::vector<fs::path>& folders, const Failures& failed,
                             std::vector<std::string>& foreign) {
   std::vector<Copy> out;
-  for (const auto& d : folders) {
-    const fs::path file = d / plan.rows[i].file;
+  for (std::size_t d = 0; d < folders.size(); ++d) {
+    const fs::path file = folders[d] / plan.rows[i].file;
     if (auto r = reusable_record(file, hash)) {
       out.push_back({file, std::move(*r)});
       continue;
     }
     if (fs::exists(file)) foreign.push_back(file.string());
-    const auto in = failed.find(d);
-    if (in == failed.end()) continue;
-    const auto f = in->second.find(static_cast<std::int64_t>(i));
-    if (f == in->second.end()) continue;
+    const auto f = failed[d].find(static_cast<std::int64_t>(i));
+    if (f == failed[d].end()) continue;
     Copy c;  // as run_or_reuse records a run that failed without a file
     c.record.status = "failed";
     c.record.message = f->second;
@@ -107,12 +112,14 @@ std::string missing_line(const SweepPlan& plan, std::size_t i,
 
 SweepResult merge_sweep(const std::vector<fs::path>& folders, const MergeOptions& options) {
   std::vector<ShardManifest> manifests;
-  const core::Case c = sweep_case(folders, manifests);
+  std::vector<std::size_t> folder_of;
+  const core::Case c = sweep_case(folders, manifests, folder_of);
   SweepPlan plan = plan_sweep(c);
-  std::map<fs::path, std::map<std::int64_t, std::string>> failed;  // folder -> run -> message
-  for (const auto& m : manifests)
-    for (std::size_t k = 0; k < m.runs.size(); ++k)
-      if (m.status[k] == "failed") failed[m.file.parent_path()][m.runs[k]] = m.message[k];
+  Failures failed(folders.size());
+  for (std::size_t m = 0; m < manifests.size(); ++m)
+    for (std::size_t k = 0; k < manifests[m].runs.size(); ++k)
+      if (manifests[m].status[k] == "failed")
+        failed[folder_of[m]][manifests[m].runs[k]] = manifests[m].message[k];
 
   std::vector<std::string> missing, conflicts, foreign;
   std::vector<fs::path> source(plan.rows.size());

@@ -95,11 +95,12 @@ Dump dump_group(const fs::path& file, const std::string& group) {
   return d;
 }
 
-// runs.csv without its wall_time_s column: the one field that differs between two runs of a case.
-std::string without_wall_time(const std::string& csv) {
+// runs.csv without its wall_time_s column (the one field that differs between two runs of a
+// case), and without `also`.
+std::string without_wall_time(const std::string& csv, const std::string& also = "") {
   std::istringstream in(csv);
   std::string line, out;
-  long column = -1;
+  long column = -1, other = -1;
   while (std::getline(in, line)) {
     std::vector<std::string> cells;
     std::string cell;
@@ -114,10 +115,12 @@ std::string without_wall_time(const std::string& csv) {
     }
     cells.push_back(cell);
     if (column < 0)
-      for (std::size_t k = 0; k < cells.size(); ++k)
+      for (std::size_t k = 0; k < cells.size(); ++k) {
         if (cells[k] == "wall_time_s") column = static_cast<long>(k);
+        if (cells[k] == also) other = static_cast<long>(k);
+      }
     for (std::size_t k = 0; k < cells.size(); ++k)
-      if (static_cast<long>(k) != column) out += cells[k] + ",";
+      if (static_cast<long>(k) != column && static_cast<long>(k) != other) out += cells[k] + ",";
     out += "\n";
   }
   EXPECT_GE(column, 0) << "runs.csv has no wall_time_s column";
@@ -301,6 +304,28 @@ TEST_F(Shards, AMissingShardIsNamedRunByRunAndNothingIsWritten) {
   EXPECT_FALSE(fs::exists(dir_ / "merged" / "results.csv"));
 }
 
+// A run that fails without leaving a file (its path is taken by a folder) is failed in the merge
+// too, from its shard's manifest; the merge then exits 1, as the sweep does. The message names
+// the folder it failed in, so runs.csv is compared without it.
+TEST_F(Shards, ARunThatFailedWithoutAFileMergesFromItsShardsManifest) {
+  const fs::path c = write_case();
+  for (const std::string w : {"one", "s1", "s2", "s3"})
+    fs::create_directories(folder(w) / "runs" / "p0003_m01.h5");
+  EXPECT_EQ(sweep(c, "one").code, 1);
+  for (const std::string i : {"1", "2", "3"}) sweep(c, "s" + i, "--shard " + i + "/3");
+  // Folders given with a trailing slash, as a shell's completion writes them.
+  const Result m = run(std::string("merge -q ") +
+                       words({folder("s1") / "", folder("s2") / "", folder("s3") / ""}) + " -o " +
+                       words({dir_ / "merged"}));
+  EXPECT_EQ(m.code, 1) << m.err;
+  EXPECT_NE(m.out.find("1 failed"), std::string::npos) << m.out;
+  const fs::path merged = dir_ / "merged";
+  EXPECT_EQ(slurp(merged / "results.csv"), slurp(folder("one") / "results.csv"));
+  EXPECT_EQ(without_wall_time(slurp(merged / "runs.csv"), "message"),
+            without_wall_time(slurp(folder("one") / "runs.csv"), "message"));
+  EXPECT_NE(slurp(merged / "runs.csv").find("Is a directory"), std::string::npos);
+}
+
 TEST_F(Shards, BadShardValuesAreRefusedWithExitCode2) {
   const fs::path c = write_case();
   for (const std::string v :
@@ -341,9 +366,22 @@ TEST_F(Shards, AKilledShardResumesFromItsCheckpointsAndMerges) {
   EXPECT_EQ(run(std::string("merge ") + shards + " -o " + words({dir_ / "early"})).code, 1);
   const Result again = sweep(c, "s2", "--shard 2/3");
   ASSERT_EQ(again.code, 0) << again.err;
+  for (const auto& e : fs::directory_iterator(runs))  // each removed when its run completed
+    EXPECT_EQ(e.path().string().find(".checkpoint.h5"), std::string::npos) << e.path();
   const Result m = run(std::string("merge -q ") + shards + " -o " + words({dir_ / "merged"}));
   ASSERT_EQ(m.code, 0) << m.err;
   expect_merged_equals_one(dir_ / "merged");
+}
+
+// Longest first, each to the least loaded shard, by hand: 7 -> 1; 5 -> 2; 4 -> 2 (5 < 7);
+// 3 -> 1 (7 < 9); 1 -> 2 (9 < 10); equal costs keep their order, ties go to the lower shard.
+TEST(ShardAssignment, LongestFirstToTheLeastLoadedShard) {
+  EXPECT_EQ(assign_runs({3, 7, 1, 5, 4}, 2), (std::vector<std::size_t>{1, 1, 2, 2, 2}));
+  EXPECT_EQ(assign_runs({2, 2, 2, 2}, 3), (std::vector<std::size_t>{1, 2, 3, 1}));
+  EXPECT_EQ(assign_runs({1, 1}, 4), (std::vector<std::size_t>{1, 2}));  // shards 3, 4 empty
+  EXPECT_EQ(parse_shard("3/8").index, 3u);
+  EXPECT_EQ(parse_shard("3/8").count, 8u);
+  EXPECT_THROW((void)parse_shard("9/8"), InputError);
 }
 
 }  // namespace
