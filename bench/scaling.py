@@ -6,7 +6,7 @@ particle-steps, CPU-hours and hours on P cores, from the throughputs measured in
 
 Run lengths come from the theory (`tapdecay theory --json`; no equation is written here): tau_r of
 Eq. 5 for the 1D column, and for the 3D beds Eq. 5 in N_L with eps -> eps^D, D = 3 (Eq. 21), eps
-first scaled by f(mu) (Eq. 27) where there is friction; plus the tap's 1/(2f). Writes
+first scaled by f(mu) (Sec. IV C 1 of the paper) where there is friction; plus the tap's 1/(2f). Writes
 RESULTS/scaling.md and RESULTS/scaling.json.
 """
 import argparse
