@@ -17,3 +17,10 @@ set_tests_properties(docs.generated PROPERTIES LABELS unit
 # The CLI's files on a full disk, with two processes at once, in a locked or moved sweep folder.
 tapdecay_test(cli_files_test SOURCES test_cli_files.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120 CLI)
 tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120 CLI)
+# Sweeps in shards and their merge, through the CLI (src/app/shard.cpp, merge.cpp).
+tapdecay_test(app_shard_test SOURCES test_shard.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300 CLI)
+# scripts/hosts-sweep.sh (3 local shards, xargs) and scripts/slurm-sweep.sh (fake SLURM_* and sbatch)
+# against the one-machine sweep (~5 s).
+add_test(NAME app.sweep_scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_scripts_test.sh
+  $<TARGET_FILE:tapdecay>)
+set_tests_properties(app.sweep_scripts PROPERTIES LABELS unit TIMEOUT 120)
