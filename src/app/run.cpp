@@ -233,6 +233,16 @@ RunRecord make_record(const core::Case& c, const core::TapResult& r) {
   return rec;
 }
 
+// The /series layout of a prepared run (docs/output.md).
+SeriesLayout series_layout(const PreparedRun& run) {
+  SeriesLayout layout;
+  layout.n = static_cast<int>(run.c.integer("scene.n_particles"));
+  layout.contacts = !run.continuum;
+  layout.trajectories = !run.continuum && run.dem.protocol.trajectories;
+  layout.multi_column = !run.continuum && run.dem.scene_type != "column1d";
+  return layout;
+}
+
 // A run file: its root attributes, then `body`, written atomically (io::write_atomically).
 template <class Body>
 void write_run_file(const std::filesystem::path& file, const core::Case& c, Body body) {
@@ -454,13 +464,8 @@ RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
     return rec;
   }
   write_run_file(options.file, run.c, [&](io::File& f) {
-    SeriesLayout layout;
-    layout.n = static_cast<int>(run.c.integer("scene.n_particles"));
-    layout.contacts = !run.continuum;
-    layout.trajectories = !run.continuum && run.dem.protocol.trajectories;
-    layout.multi_column = !run.continuum && run.dem.scene_type != "column1d";
     Gate gate(options.progress);
-    SeriesWriter writer(f, layout, &gate);
+    SeriesWriter writer(f, series_layout(run), &gate);
     // The bridge: /coarse_grain when the case asks. The recorder needs z and v in every sample,
     // so the engine hands them out; /trajectories stays as the case says.
     std::optional<bridge::CgRecorder> cg;
@@ -488,6 +493,34 @@ RunRecord run_case(const PreparedRun& run, const RunOptions& options) {
   }
   if (!rec.message.empty()) throw RunStopped(rec);
   return rec;  // wall_time_s as stored in the file
+}
+
+RunRecord write_external_run(const PreparedRun& run, const std::filesystem::path& file,
+                             const ExternalDrive& drive, const ExternalAnnotate& annotate) {
+  if (run.continuum)
+    throw InputError(
+        {"scene.engine = \"bsr\": an external run is of the DEM (scene.engine = "
+         "\"dem\")"});
+  const auto start = std::chrono::steady_clock::now();
+  RunRecord rec;
+  write_run_file(file, run.c, [&](io::File& f) {
+    SeriesLayout layout = series_layout(run);
+    layout.trajectories = true;
+    SeriesWriter writer(f, layout, nullptr);
+    // /coarse_grain when the case asks, as in run_case().
+    std::optional<bridge::CgRecorder> cg;
+    if (run.cg.enabled) cg.emplace(run.cg, run.dem.mass, *run.tap, &writer);
+    core::SampleSink& sink = cg ? static_cast<core::SampleSink&>(*cg) : writer;
+    const core::TapResult result = drive(sink);
+    writer.finish();
+    if (cg) cg->finish(f);
+    rec = make_record(run.c, result);
+    rec.wall_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    write_outcome(f, rec, result.rest_z, result.final_z, result.final_v);
+    if (annotate) annotate(f, rec);
+  });
+  return rec;
 }
 
 RunRecord read_run_record(const std::filesystem::path& file) {

@@ -10,6 +10,7 @@
 //   tapdecay schema [--markdown | --output T | --python] every case key; or an output table's
 //   fields tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored
 //   trajectories
+//   tapdecay import READER CASE.toml SOURCE [-o RUNFILE]   another DEM code's run into a run file
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -23,6 +24,7 @@
 #include <fmt/format.h>
 
 #include "tapdecay/app/checkpoint.hpp"
+#include "tapdecay/app/import.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/progress.hpp"
@@ -305,6 +307,37 @@ int cmd_check(const std::string& file, const std::vector<std::string>& sets) {
   return kExitOk;
 }
 
+// --- import (docs/import.md)
+// What every `import` reader takes: the case, the source's files, the output and the energy check.
+struct ImportArgs {
+  std::string source;  // the other code's files: a prefix or a folder
+  std::string out;     // default: output.directory/NAME.SOURCE.h5
+  double energy_tolerance = app::ImportOptions{}.energy_tolerance;
+};
+
+// The run file of an imported run: written, its summary printed; the exit code as `run`'s.
+[[maybe_unused]] int finish_import(const app::ImportedRun& run, const core::Case& c,
+                                   const ImportArgs& a) {
+  if (!(a.energy_tolerance > 0.0 && a.energy_tolerance <= 1e3))
+    throw InputError(
+        {"--energy-tolerance = " + std::to_string(a.energy_tolerance) + ": allowed (0, 1e3] E0"});
+  const std::filesystem::path out = a.out.empty()
+                                        ? std::filesystem::path(c.string("output.directory")) /
+                                              (app::run_name(c) + "." + run.source + ".h5")
+                                        : std::filesystem::path(a.out);
+  app::ImportOptions o;
+  o.energy_tolerance = a.energy_tolerance;
+  const app::RunRecord r = app::write_imported_run(run, out, o);
+  auto json = out;
+  json.replace_extension(".summary.json");
+  app::write_summary_json(json, r);
+  std::printf("%s", app::format_summary(r).c_str());
+  std::printf("wrote %s (imported from %s)\n", out.c_str(), run.source.c_str());
+  return r.status == "at_rest" ? kExitOk : kExitNotAtRest;
+}
+
+// --- end import
+
 // Every option's value; CLI11 writes into these while parsing.
 struct Options {
   std::string file, n_list = "1:20";
@@ -321,10 +354,12 @@ struct Options {
   bridge::ContinuumStart cont;
   std::string cont_rec = "first_order";
   CLI::Option* cont_opt = nullptr;
+  ImportArgs import;
 };
 
 struct Subcommands {
   CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
+  CLI::App* import;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -440,6 +475,33 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 }
 // --- end bridge
 
+// --- import (docs/import.md): `tapdecay import READER ...`; a reader adds its subcommand here.
+[[maybe_unused]] CLI::App* add_import_reader(CLI::App* parent, Options& o, const std::string& name,
+                                             const std::string& description,
+                                             const std::string& source_help) {
+  auto* sub = parent->add_subcommand(name, description);
+  sub->add_option("case", o.file, "Case file (TOML): the scene and settings of the source's run")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("source", o.import.source, source_help)->required();
+  sub->add_option("-o,--output", o.import.out,
+                  "Run file to write (default: output.directory/NAME.SOURCE.h5)");
+  add_set_option(sub, o);
+  sub->add_option("--energy-tolerance", o.import.energy_tolerance,
+                  "Refuse when E(t) from the frames differs from the source's energies by more "
+                  "(in E0)");
+  return sub;
+}
+
+CLI::App* add_import(CLI::App& app, Options& o, Subcommands& sub) {
+  auto* import =
+      app.add_subcommand("import", "Bring another DEM code's run into a run file (docs/import.md)");
+  import->require_subcommand(1);
+  (void)o, (void)sub;  // the readers add their subcommands here (import mercury, import lammps)
+  return import;
+}
+// --- end import
+
 // Runs the parsed subcommand; throws what the commands throw.
 int dispatch(const Subcommands& sub, Options& o) {
   if (*sub.run) return cmd_run(o.file, o.sets, o.quiet, o.checkpoint);
@@ -479,6 +541,7 @@ int main(int argc, char** argv) {
   sub.check = add_case_subcommand(app, o, "check", "Validate a case and print it fully resolved");
   sub.schema = add_schema(app, o);
   sub.cg = add_cg(app, o);
+  sub.import = add_import(app, o, sub);
 
   try {
     app.parse(argc, argv);

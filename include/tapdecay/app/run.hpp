@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,6 +17,10 @@
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/protocol.hpp"
 #include "tapdecay/dem/run.hpp"
+
+namespace tapdecay::io {
+class File;
+}
 
 namespace tapdecay::app {
 
@@ -71,6 +76,17 @@ class RunStopped : public SimulationError {
 // stopped the run, and SimulationError for a run that cannot proceed (no file is left behind then).
 RunRecord run_case(const core::Case& c, const RunOptions& options);
 RunRecord run_case(const PreparedRun& run, const RunOptions& options);
+
+// A DEM run file whose samples come from elsewhere (an imported run, app/import.hpp): `drive` runs
+// the tap protocol on the run's engine with its samples to the given sink and returns the result;
+// the file is written as run_case() writes it (the case's /series layout with /trajectories,
+// /coarse_grain when the case asks, /summary, /rest_state, /final_state), atomically, and
+// `annotate` (if set) adds the caller's attributes and groups once the record is known. Throws
+// what `drive` throws (nothing is written then).
+using ExternalDrive = std::function<core::TapResult(core::SampleSink&)>;
+using ExternalAnnotate = std::function<void(io::File&, const RunRecord&)>;
+RunRecord write_external_run(const PreparedRun& run, const std::filesystem::path& file,
+                             const ExternalDrive& drive, const ExternalAnnotate& annotate = {});
 
 // The run file's path for a case: output.directory/output.name.h5 (name from the case file if
 // empty).

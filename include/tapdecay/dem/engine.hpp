@@ -159,6 +159,16 @@ class DemEngine {
   }
   void end_of_step() {}
 
+  // A state set in the scene from outside (a frame of an imported run, app/import.hpp): its
+  // contacts with the base where the tap has it at t, its sums and E(t), as a step leaves them.
+  // Before tap_begin() the base is at rest at z = 0 (relax_end() then takes it as the rest state).
+  void load_state(double t) {
+    t_ = t;
+    c_ = s_.compute_forces(base_at(t));
+    s_.sums(sum_v2_, sum_z_, sum_v_);
+    e_ = energy(sum_v2_, sum_z_, c_.elastic_energy);
+  }
+
   core::EngineState state() const {
     return {t_, e_.total(), 0.5 * s_.mass() * sum_v2_, c_.base_contact,
             sum_v_ / static_cast<double>(s_.size())};
