@@ -10,7 +10,7 @@
 //   tapdecay schema [--markdown | --output T | --python] every case key; or an output table's
 //   fields tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored
 //   trajectories
-//   tapdecay import READER CASE.toml SOURCE [-o RUNFILE]   another DEM code's run into a run file
+//   tapdecay import mercury CASE.toml PREFIX [-o RUNFILE]   a MercuryDPM run into a run file
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -25,6 +25,7 @@
 
 #include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/app/import.hpp"
+#include "tapdecay/app/import_mercury.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/progress.hpp"
@@ -313,11 +314,12 @@ struct ImportArgs {
   std::string source;  // the other code's files: a prefix or a folder
   std::string out;     // default: output.directory/NAME.SOURCE.h5
   double energy_tolerance = app::ImportOptions{}.energy_tolerance;
+  // MercuryDPM: its time of the tap's start and its height of the base at rest (NaN: not given).
+  double tap_start = std::nan(""), base = std::nan("");
 };
 
 // The run file of an imported run: written, its summary printed; the exit code as `run`'s.
-[[maybe_unused]] int finish_import(const app::ImportedRun& run, const core::Case& c,
-                                   const ImportArgs& a) {
+int finish_import(const app::ImportedRun& run, const core::Case& c, const ImportArgs& a) {
   if (!(a.energy_tolerance > 0.0 && a.energy_tolerance <= 1e3))
     throw InputError(
         {"--energy-tolerance = " + std::to_string(a.energy_tolerance) + ": allowed (0, 1e3] E0"});
@@ -336,6 +338,14 @@ struct ImportArgs {
   return r.status == "at_rest" ? kExitOk : kExitNotAtRest;
 }
 
+int cmd_import_mercury(const std::string& file, const std::vector<std::string>& sets,
+                       const ImportArgs& a) {
+  const core::Case c = load(file, sets).without_sweep();
+  app::MercuryOptions mo;
+  if (!std::isnan(a.tap_start)) mo.tap_start = a.tap_start;
+  if (!std::isnan(a.base)) mo.base = a.base;
+  return finish_import(app::read_mercury(c, a.source, mo), c, a);
+}
 // --- end import
 
 // Every option's value; CLI11 writes into these while parsing.
@@ -359,7 +369,7 @@ struct Options {
 
 struct Subcommands {
   CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
-  CLI::App* import;
+  CLI::App *import, *import_mercury;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -476,9 +486,8 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 // --- end bridge
 
 // --- import (docs/import.md): `tapdecay import READER ...`; a reader adds its subcommand here.
-[[maybe_unused]] CLI::App* add_import_reader(CLI::App* parent, Options& o, const std::string& name,
-                                             const std::string& description,
-                                             const std::string& source_help) {
+CLI::App* add_import_reader(CLI::App* parent, Options& o, const std::string& name,
+                            const std::string& description, const std::string& source_help) {
   auto* sub = parent->add_subcommand(name, description);
   sub->add_option("case", o.file, "Case file (TOML): the scene and settings of the source's run")
       ->required()
@@ -497,7 +506,15 @@ CLI::App* add_import(CLI::App& app, Options& o, Subcommands& sub) {
   auto* import =
       app.add_subcommand("import", "Bring another DEM code's run into a run file (docs/import.md)");
   import->require_subcommand(1);
-  (void)o, (void)sub;  // the readers add their subcommands here (import mercury, import lammps)
+  sub.import_mercury = add_import_reader(
+      import, o, "mercury", "A MercuryDPM run: PREFIX.data (or PREFIX.data.N) and PREFIX.ene",
+      "MercuryDPM output prefix: PREFIX.data or PREFIX.data.0, PREFIX.data.1, ..., and PREFIX.ene");
+  sub.import_mercury->add_option("--tap-start", o.import.tap_start,
+                                 "MercuryDPM time of the tap's start, the rest state (default: "
+                                 "the first time step's)");
+  sub.import_mercury->add_option("--base", o.import.base,
+                                 "MercuryDPM height of the base at rest (default: the domain's "
+                                 "zmin, ymin in 2D)");
   return import;
 }
 // --- end import
@@ -517,6 +534,7 @@ int dispatch(const Subcommands& sub, Options& o) {
     if (*o.cont_opt) o.cont.reconstruction = bsr::parse_reconstruction(o.cont_rec);
     return cmd_cg(o.file, o.cg_out, o.sets, *o.cont_opt ? &o.cont : nullptr);
   }
+  if (*sub.import_mercury) return cmd_import_mercury(o.file, o.sets, o.import);
   return kExitOk;
 }
 

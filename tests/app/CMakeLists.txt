@@ -25,3 +25,9 @@ add_dependencies(cli_files_test tapdecay)
 tapdecay_test(app_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
 target_compile_definitions(app_checkpoint_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
 add_dependencies(app_checkpoint_test tapdecay)
+
+# `tapdecay import mercury` on MercuryDPM-format files written by the test (src/app/import*.cpp).
+tapdecay_test(app_import_test SOURCES test_import.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300)
+target_compile_definitions(app_import_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>"
+  TAPDECAY_POSTPROCESS="${PROJECT_SOURCE_DIR}/postprocess")
+add_dependencies(app_import_test tapdecay)

@@ -322,6 +322,39 @@ def cg_entries():
     ]
 
 
+def import_entries():
+    """`tapdecay import mercury` of malformed MercuryDPM files (docs/import.md): exit 2 naming the
+    file and line, nothing written."""
+    def particle(z):
+        return f"0 0 {z} 0 0 0 0.0025 0 0 0 0 0 0 0\n"
+    bed = particle(0.0025) + particle(0.0075) + particle(0.0125)
+    step0, step1 = "3 0 0 0 0 1 1 1\n" + bed, "3 0.001 0 0 0 1 1 1\n" + bed
+    ene = "time gravitEnergy traKineticEnergy rotKineticEnergy elasticEnergy\n"
+    args = ["import", "mercury", "case.toml", "m"]
+
+    def bad(name, data, mention, ene_text=ene):
+        files = {"m.data": data}
+        if ene_text is not None:
+            files["m.ene"] = ene_text
+        return refuse("import: " + name, BASE, args, files=files, mention=mention)
+    return [
+        bad("truncated time step", step0 + "3 0.001 0 0 0 1 1 1\n" + particle(0.0025),
+            ["m.data:6:", "truncated"]),
+        bad("N above the lines", step0.replace("3 0 ", "4 0 ", 1) + step1, ["m.data:1:"]),
+        bad("N below the lines", step0.replace("3 0 ", "2 0 ", 1) + step1, ["m.data:"]),
+        bad("non-numeric value", step0.replace("0.0075", "x0.0075") + step1, ["m.data:3:"]),
+        bad("infinite value", step0.replace("0.0075", "inf") + step1, ["m.data:3:", "finite"]),
+        bad("empty .data", "", ["m.data"]),
+        bad("missing .ene", step0 + step1, ["m.ene"], ene_text=None),
+        bad("garbage .ene", step0 + step1, ["m.ene:2:"], ene_text=ene + "0 1 2 zz 4\n"),
+        bad("particle count other than the case's",
+            "2 0 0 0 0 1 1 1\n" + particle(0.0025) + particle(0.0075), ["scene.n_particles"]),
+        refuse("import: no .data", BASE, args, mention=["m.data"]),
+        survive("import: a valid MercuryDPM run", BASE, args + ["-o", "m.h5"],
+                files={"m.data": step0 + step1, "m.ene": ene}, codes=(0, 3)),
+    ]
+
+
 def survivor_entries():
     bsr = set_key(BASE, "scene.engine", '"bsr"')
     return [
@@ -365,7 +398,7 @@ def full_disk_entries():
 def all_entries(tapdecay):
     return (syntax_entries() + structure_entries() + range_entries(schema(tapdecay)) +
             limit_entries() + name_entries() + set_entries() + cross_entries() + cg_entries() +
-            survivor_entries() + full_disk_entries())
+            import_entries() + survivor_entries() + full_disk_entries())
 
 
 def files_under(root):
