@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <string_view>
+#include <type_traits>
 #include <variant>
 
 #include <fmt/format.h>
@@ -151,15 +153,22 @@ void check_frame(const ImportedRun& run, const PreparedRun& p, std::size_t k, do
   const ImportedFrame& f = run.frames[k];
   const auto n = static_cast<std::size_t>(p.dem.n_particles);
   const bool column = p.dem.scene_type == "column1d";
-  const bool rotation = !column && (p.dem.box.friction > 0.0 || p.dem.box.base_friction > 0.0 ||
-                                    p.dem.box.side_friction > 0.0);
+  // The scene the case built rotates its particles (a box with friction) or not.
+  const bool rotation = std::visit(
+      [](const auto& s) {
+        if constexpr (requires { std::decay_t<decltype(s)>::has_friction; })
+          return std::decay_t<decltype(s)>::has_friction;
+        else
+          return false;
+      },
+      *p.scene);
   const std::pair<const char*, const std::vector<double>*> arrays[] = {
       {"x", &f.x},   {"y", &f.y},   {"z", &f.z},   {"vx", &f.vx}, {"vy", &f.vy},
       {"vz", &f.vz}, {"wx", &f.wx}, {"wy", &f.wy}, {"wz", &f.wz}};
   for (const auto& [name, a] : arrays) {
     // z and vz always; x and y in a slot or box; the rest may be left out (zero).
-    const bool needed = *name == 'z' || std::string_view(name) == "vz" ||
-                        (!column && (*name == 'x' || *name == 'y'));
+    const std::string_view key = name;
+    const bool needed = key == "z" || key == "vz" || (!column && (key == "x" || key == "y"));
     if (a->empty() && !needed) continue;
     if (a->size() != n)
       throw InputError({fmt::format("{}: {} has {} values, the case has scene.n_particles = {}",

@@ -577,6 +577,9 @@ std::string format_summary(const RunRecord& r) {
   if (r.engine == "bsr")
     s += fmt::format("continuum (BSR), N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s\n",
                      r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time);
+  else if (std::isnan(r.dt))  // an imported run (app/import.hpp): frames, no time step
+    s += fmt::format("N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s, imported frames\n",
+                     r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time);
   else
     s += fmt::format("N = {}, eps = {}, A/d = {}, f = {} Hz, t_c = {:g} s, dt = t_c/{:g}\n",
                      r.n_particles, r.restitution, r.amplitude_over_d, r.frequency, r.contact_time,
@@ -607,6 +610,7 @@ std::string format_summary(const RunRecord& r) {
         r.wall_time_s);
     return s;
   }
+  if (std::isnan(r.dt)) return s;  // imported: the frames resolve no collisions and no steps
   s += fmt::format("collisions: {} particle-particle, {} particle-base\n", r.collisions_pp,
                    r.collisions_pw);
   s += fmt::format("steps: {} taken, {} plain ({:.1f}x fewer), wall time {:.3g} s\n", r.steps_taken,

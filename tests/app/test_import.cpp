@@ -15,6 +15,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "tapdecay/app/keys.hpp"
@@ -447,6 +448,20 @@ TEST_F(ImportMercury, MalformedFilesAreRefusedNamingTheFileAndLine) {
             std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(dir_ / "ok.h5"));
+  // Motion the column cannot hold: a lateral velocity, a rotation (their energy would be missing).
+  const std::string sideways = "0 0 0.0075 0.1 0 0 0.0025 0 0 0 0 0 0 0\n";
+  const std::string spinning = "0 0 0.0075 0 0 0 0.0025 0 0 0 0 0 40 0\n";
+  for (const auto& [name, line, what] : {std::tuple{"sideways", sideways, "a lateral velocity"},
+                                         std::tuple{"spinning", spinning, "a rotation"}}) {
+    std::ofstream(dir_ / (std::string(name) + ".data"))
+        << header + p0 + p1 + step1 + "2 0.002 0 0 0 1 1 1\n" + p0 + line;
+    std::ofstream(dir_ / (std::string(name) + ".ene")) << ene;
+    r = run(import(c, name, dir_ / "moving.h5"));
+    EXPECT_EQ(r.code, 2) << name;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("frame 2"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "moving.h5"));
+  }
   // The same files with the case they fit: imported.
   r = run(import(c, "ok", dir_ / "ok.h5"));
   EXPECT_TRUE(r.code == 0 || r.code == 3) << r.err;
