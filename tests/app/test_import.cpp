@@ -393,7 +393,20 @@ TEST_F(ImportMercury, AnEngineRunComesBackWithItsSeriesRestTimeAndFields) {
       "h5py.Dataset) else None)\n"
       "assert names\n"
       "for n in names: assert np.array_equal(a['coarse_grain'][n][()], b['coarse_grain'][n][()], "
-      "equal_nan=True), n\n";
+      "equal_nan=True), n\n" +
+      // postprocess/compare.py: the engine's run against its import, the same tau_r.
+      "import subprocess, os, csv\n"
+      "env = dict(os.environ, TAPDECAY='" +
+      std::string(TAPDECAY_CLI) +
+      "', MPLBACKEND='Agg')\n"
+      "subprocess.run(['/usr/bin/python3', '" +
+      std::string(TAPDECAY_POSTPROCESS) + "/compare.py', 'runs', '" + engine_file.string() +
+      "', '" + (dir_ / "rest.h5").string() + "', '-o', '" + (dir_ / "cmp").string() +
+      "'], env=env, check=True, capture_output=True)\n"
+      "rows = list(csv.DictReader(open('" +
+      (dir_ / "cmp" / "compare_table.csv").string() +
+      "')))\n"
+      "assert rows[0]['quantity'] == 'tau_r (s)' and float(rows[0]['b_minus_a']) == 0.0, rows\n";
   std::ofstream(dir_ / "check.py") << py;
   const std::string cmd = "/usr/bin/python3 '" + (dir_ / "check.py").string() + "' 2>'" +
                           (dir_ / "py.txt").string() + "'";
