@@ -24,3 +24,7 @@ tapdecay_test(app_shard_test SOURCES test_shard.cpp LIBS tapdecay_app LABEL unit
 add_test(NAME app.sweep_scripts COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sweep_scripts_test.sh
   $<TARGET_FILE:tapdecay>)
 set_tests_properties(app.sweep_scripts PROPERTIES LABELS unit TIMEOUT 120)
+
+# `tapdecay import mercury` on MercuryDPM-format files written by the test (src/app/import*.cpp).
+tapdecay_test(app_import_test SOURCES test_import.cpp LIBS tapdecay_app LABEL unit TIMEOUT 300 CLI)
+target_compile_definitions(app_import_test PRIVATE TAPDECAY_POSTPROCESS="${PROJECT_SOURCE_DIR}/postprocess")
