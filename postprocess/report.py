@@ -40,27 +40,101 @@ import tdtheory
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 PAPER_BETA, PAPER_BETA_ERR = 0.84, 0.01
-# The verdict rules (docs/bridge.md, "Reading the report").
-Z_HOLDS = 2.0      # |value - claim| <= 2 combined sigma: holds
-REL_APPROX = 0.10  # else within 10 % of the claim: holds approximately; else fails
+# The verdict rules (docs/bridge.md, "Reading the verdicts"; RULES below is printed in the report).
+Z_HOLDS = 2.0           # |value - claim| <= 2 combined sigma: holds
+Z_FAILS = 3.0           # > 3 combined sigma: fails, whatever the relative size; between: marginal
+REL_INCONCLUSIVE = 0.10  # within 2 sigma, but the combined sigma > 10 % of the claim: inconclusive
+# An Eq. 5 fit of one data set counts (its beta is judged) only if all of these hold; else the
+# set shows "no 1/N law", with the reasons.
+FIT_MIN_N = 8           # distinct N values with an ensemble-mean tau_r
+FIT_ALPHA_Z = 3.0       # alpha > 0 by 3 sigma: alpha / alpha_err > 3
+FIT_TREND_P = 0.05      # tau_r decreasing in N: Spearman rho(N, tau_r) < 0, one-sided p < 0.05
+FIT_MAX_CHI2 = 5.0      # reduced chi^2 of the fit (the sweep's weights) < 5
+NO_LAW = "no 1/N law"
+RULES = [
+    f"A claim (a value with its error sigma_v against a claimed value with its error sigma_c) is "
+    f"judged by z = (value - claim)/sqrt(sigma_v^2 + sigma_c^2): **holds** if |z| <= {Z_HOLDS:g}; "
+    f"**marginal (z sigma)** if {Z_HOLDS:g} < |z| <= {Z_FAILS:g}; **fails** if |z| > {Z_FAILS:g}, "
+    "however small the relative difference; **inconclusive** if |z| <= "
+    f"{Z_HOLDS:g} but the combined sigma exceeds {REL_INCONCLUSIVE:.0%} of the claim (the data "
+    "cannot tell); **not available** without a value or without an error bar.",
+    f"A beta counts only from an Eq. 5 fit (tau_r = alpha/N^beta + gamma, the sweep's /fits, i.e. "
+    f"`tapdecay fit`) of a data set with >= {FIT_MIN_N} N values, alpha > 0 by {FIT_ALPHA_Z:g} "
+    f"sigma, tau_r decreasing in N (Spearman rank correlation of the ensemble means with N "
+    f"negative, one-sided p < {FIT_TREND_P:g}) and reduced chi^2 < {FIT_MAX_CHI2:g}. A sweep with "
+    f"no such set gets **{NO_LAW}**, with the reason(s) of each set; its betas are shown, not "
+    "judged.",
+    "Every verdict line prints the numbers it rests on: the values, their sigmas and z.",
+]
 
 
 # --------------------------------------------------------------------------- verdicts
 
-def verdict(value, err, claim, claim_err=0.0, rel_approx=REL_APPROX, z_holds=Z_HOLDS):
-    """'holds' / 'holds approximately' / 'fails' / 'inconclusive' (within z_holds sigma, but the
-    combined error exceeds rel_approx of the claim) / 'not available', and the z score."""
-    if not (math.isfinite(value) and math.isfinite(claim)):
+def verdict(value, err, claim, claim_err=0.0, rel_inconclusive=REL_INCONCLUSIVE, z_holds=Z_HOLDS,
+            z_fails=Z_FAILS):
+    """The verdict of RULES and z = (value - claim)/sqrt(err^2 + claim_err^2): 'holds',
+    'inconclusive', 'marginal (2.4 sigma)', 'fails' or 'not available' (no value, no claim, or no
+    finite error bar)."""
+    if not (math.isfinite(value) and math.isfinite(claim) and math.isfinite(err)
+            and math.isfinite(claim_err or 0.0)):
         return "not available", float("nan")
-    comb = math.hypot(err if math.isfinite(err) else 0.0, claim_err or 0.0)
-    z = (value - claim) / comb if comb > 0 else (0.0 if value == claim else math.inf)
+    comb = math.hypot(err, claim_err or 0.0)
+    z = (value - claim) / comb if comb > 0 else (0.0 if value == claim else math.copysign(
+        math.inf, value - claim))
     if abs(z) <= z_holds:
-        if claim != 0 and comb > rel_approx * abs(claim):
-            return "inconclusive", z  # consistent, but the error bar spans more than +-10 %
+        if claim != 0 and comb > rel_inconclusive * abs(claim):
+            return "inconclusive", z
         return "holds", z
-    if claim != 0 and abs(value - claim) <= rel_approx * abs(claim):
-        return "holds approximately", z
+    if abs(z) <= z_fails:
+        return f"marginal ({abs(z):.1f} sigma)", z
     return "fails", z
+
+
+def evidence(name, value, err, claim, claim_err, z, digits=4):
+    """'NAME = v +- e against c +- ce: z = +x.x sigma (combined sigma s)', the numbers a verdict
+    rests on."""
+    comb = math.hypot(err, claim_err or 0.0) if math.isfinite(err) else float("nan")
+    c = f"{claim:.{digits}g}" + (f" +- {claim_err:.{digits}g}" if claim_err else "")
+    return (f"{name} = {value:.{digits}g} +- {err:.{digits}g} against {c}: {z:+.1f} sigma "
+            f"(combined sigma {comb:.{digits}g})")
+
+
+def decreasing_in_n(n, tau):
+    """Spearman's rank correlation rho of tau with N and its one-sided p value for rho < 0."""
+    from scipy.stats import spearmanr
+    n, tau = np.asarray(n, dtype=float), np.asarray(tau, dtype=float)
+    if n.size < 3 or np.unique(n).size < 3:
+        return float("nan"), float("nan")
+    r = spearmanr(n, tau, alternative="less")
+    return float(r.statistic if hasattr(r, "statistic") else r.correlation), float(r.pvalue)
+
+
+def fit_gate(row, n, tau):
+    """Why an Eq. 5 fit (a /fits row) of a data set (its points n, ensemble-mean tau with a finite
+    tau) does not count, by RULES: a list of reasons ([] if it counts) and the numbers checked."""
+    reasons = []
+    ok = np.isfinite(np.asarray(tau, dtype=float))
+    n, tau = np.asarray(n, dtype=float)[ok], np.asarray(tau, dtype=float)[ok]
+    n_values = int(np.unique(n).size)
+    if n_values < FIT_MIN_N:
+        reasons.append(f"{n_values} N values (< {FIT_MIN_N})")
+    a, ae = float(row.get("alpha", math.nan)), float(row.get("alpha_err", math.nan))
+    chi2 = float(row.get("reduced_chi2", math.nan))
+    za = a / ae if (math.isfinite(ae) and ae > 0) else (math.copysign(math.inf, a) if
+                                                         math.isfinite(a) else math.nan)
+    if not tdio.usable_beta(row):
+        reasons.append("the Eq. 5 fit did not converge")
+    else:
+        if not za > FIT_ALPHA_Z:
+            reasons.append(f"alpha = {a:.3g} +- {ae:.2g} s is not > 0 by {FIT_ALPHA_Z:g} sigma "
+                           f"({za:+.1f} sigma)")
+        if not chi2 < FIT_MAX_CHI2:
+            reasons.append(f"reduced chi^2 = {chi2:.3g} (>= {FIT_MAX_CHI2:g})")
+    rho, p = decreasing_in_n(n, tau)
+    if not (rho < 0 and p < FIT_TREND_P):
+        trend = "rises" if rho > 0 else "does not decrease"
+        reasons.append(f"tau_r {trend} with N (Spearman rho = {rho:+.2f}, one-sided p = {p:.2g})")
+    return reasons, {"n_values": n_values, "alpha_z": za, "rho": rho, "p": p, "chi2": chi2}
 
 
 # --------------------------------------------------------------------------- fits
@@ -118,7 +192,11 @@ def beta_estimate(results_list, labels, n_boot):
     seen, rows, rep_cols = set(), [], []
     for res, lab in zip(results_list, labels):
         std, sets, reps = bootstrap_betas(res, n_boot) if n_boot > 0 else ({}, [], None)
+        pts = res["points"]
         for r in tdio.fit_rows(res):
+            sel = np.asarray(pts["set"]) == int(r["set"])
+            reasons, checked = fit_gate(r, np.asarray(pts["n_particles"], dtype=float)[sel],
+                                        np.asarray(pts["tau_r_mean"], dtype=float)[sel])
             key = (round(float(r["restitution"]), 9), round(float(r["amplitude_over_d"]), 9))
             dup = key in seen
             seen.add(key)
@@ -132,10 +210,13 @@ def beta_estimate(results_list, labels, n_boot):
                          "beta_gamma_theory": float(r.get("beta_gamma_theory", float("nan"))),
                          "beta_gamma_launch": float(r.get("beta_gamma_launch", float("nan"))),
                          "chi2": float(r["reduced_chi2"]), "duplicate": dup,
-                         "usable": tdio.usable_beta(r)})
-            if not dup and tdio.usable_beta(r) and reps is not None and s in sets:
+                         "usable": tdio.usable_beta(r), "counts": not reasons,
+                         "reasons": reasons, "alpha_err": float(r.get("alpha_err", math.nan)),
+                         **{f"gate_{k}": v for k, v in checked.items()}})
+            if not dup and not reasons and reps is not None and s in sets:
                 rep_cols.append(reps[:, sets.index(s)])
-    use = [r for r in rows if r["usable"] and not r["duplicate"]]
+    # Only the sets whose Eq. 5 fit counts (RULES) enter the estimate.
+    use = [r for r in rows if r["counts"] and not r["duplicate"]]
     betas = np.array([r["beta"] for r in use])
     n = betas.size
     out = {"rows": rows, "n_sets": n, "mean": float(betas.mean()) if n else float("nan")}
@@ -148,15 +229,18 @@ def beta_estimate(results_list, labels, n_boot):
     else:
         out["boot"] = float("nan")
     out["total"] = math.hypot(out["sem"], out["boot"] if math.isfinite(out["boot"]) else 0.0)
-    out["method"] = "mean over the data sets"
-    if n == 0 and len(results_list) == 1:
-        # no per-set fit converged: fall back on the file's joint fit (one beta for all sets)
-        fa = (results_list[0].get("fits") or {}).get("_attrs", {})
-        bj, bje = float(fa.get("beta_joint", float("nan"))), float(fa.get("beta_joint_err",
-                                                                              float("nan")))
-        if math.isfinite(bj):
-            out.update(mean=bj, sem=bje, total=bje, boot=float("nan"),
-                       method="joint fit (one beta for all sets; no per-set fit converged)")
+    out["method"] = "mean over the data sets whose Eq. 5 fit counts"
+    # With no set that counts: the sweep shows no 1/N law; the betas it has are shown, not judged.
+    shown = [r for r in rows if r["usable"] and not r["duplicate"]]
+    b = np.array([r["beta"] for r in shown])
+    out["unjudged"] = (float(b.mean()) if b.size else float("nan"),
+                       float(b.std(ddof=1) / math.sqrt(b.size)) if b.size > 1 else (
+                           shown[0]["beta_err"] if b.size == 1 else float("nan")), int(b.size))
+    fa = (results_list[0].get("fits") or {}).get("_attrs", {}) if len(results_list) == 1 else {}
+    out["joint"] = (float(fa.get("beta_joint", float("nan"))),
+                    float(fa.get("beta_joint_err", float("nan"))))
+    out["no_law"] = [] if n else [f"{r['label']}: " + "; ".join(r["reasons"])
+                                  for r in rows if not r["duplicate"]] or ["no Eq. 5 fit"]
     for key in ("beta_gamma_theory", "beta_gamma_launch"):
         v = np.array([r[key] for r in use if math.isfinite(r[key])])
         out[key] = (float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size))) if v.size > 1 \
@@ -294,7 +378,8 @@ def eps_d_section(paths):
                          f"alpha(eps^D)) = {fit['spread']:.3f}; expected D = {D0:g}: **{v}** "
                          f"({z:+.1f} sigma)")
             verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind})", v,
-                             f"D = {fit['D']:.3f} +- {fit['D_err']:.3f}, `{p}`"))
+                             evidence("D", fit["D"], fit["D_err"], D0, 0.0, z, 3)
+                             + f", reduced chi^2 {fit['reduced_chi2']:.3g}, `{p}`"))
             # The same with the bed's measured launch speed v0 in gamma and in alpha's prefactor
             # (Eq. 15 with v0, as section 2's "gamma at launch"): the beds leave at ~1.9 v_peak,
             # which the v_peak fit above can only absorb into eps^D.
@@ -312,7 +397,8 @@ def eps_d_section(paths):
                              f"+- {fl['D_err']:.3f} (reduced chi^2 {fl['reduced_chi2']:.3g}); "
                              f"collapse spread {fl['spread']:.3f}: **{vl}** ({zl:+.1f} sigma)")
                 verdicts.append((f"eps -> eps^D, D = {D0:g} ({kind}, launch-speed theory)", vl,
-                                 f"D = {fl['D']:.3f} +- {fl['D_err']:.3f}, `{p}`"))
+                                 evidence("D", fl["D"], fl["D_err"], D0, 0.0, zl, 3)
+                                 + f", reduced chi^2 {fl['reduced_chi2']:.3g}, `{p}`"))
     lines.append("")
     return lines, verdicts
 
@@ -331,23 +417,30 @@ def beta_section(title, results, labels, n_boot, out, fig_name, engine):
     lines += ["Inputs: " + ", ".join(f"`{r['path']}`" for r in results), "",
               "| sweep | data set | beta (fit) | beta, ensemble bootstrap std | alpha (s) | "
               "gamma (s) | gamma Eq. 7 (s) | gamma 2 v_launch/g (s) | beta, gamma at Eq. 7 | "
-              "beta, gamma at launch | chi2_red |",
-              "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "beta, gamma at launch | chi2_red | N values | Spearman rho (p) | Eq. 5 fit counts |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in est["rows"]:
         note = " (duplicate, not counted)" if r["duplicate"] else ""
         note += "" if r["usable"] else " (no fit)"
+        gate = "yes" if r["counts"] else "no: " + "; ".join(r["reasons"])
         lines.append(f"| {r['sweep']} | {r['label']}{note} | {fmt_pm(r['beta'], r['beta_err'])} | "
-                     f"{r['beta_boot']:.3g} | {r['alpha']:.4g} | {fmt_pm(r['gamma'], r['gamma_err'])} | "
+                     f"{r['beta_boot']:.3g} | {fmt_pm(r['alpha'], r['alpha_err'])} | "
+                     f"{fmt_pm(r['gamma'], r['gamma_err'])} | "
                      f"{r['gamma_theory']:.4g} | {r['gamma_launch']:.4g} | "
-                     f"{r['beta_gamma_theory']:.4g} | {r['beta_gamma_launch']:.4g} | {r['chi2']:.3g} |")
+                     f"{r['beta_gamma_theory']:.4g} | {r['beta_gamma_launch']:.4g} | {r['chi2']:.3g} | "
+                     f"{r['gate_n_values']} | {r['gate_rho']:+.2f} ({r['gate_p']:.2g}) | {gate} |")
     if est["n_sets"] > 0:
         lines += ["", f"{engine}: beta = **{est['mean']:.4f} +- {est['total']:.4f}** (mean over "
-                  f"{est['n_sets']} distinct data sets; sem over the sets {est['sem']:.4f}, "
-                  f"ensemble bootstrap std of the mean {est['boot']:.4f} from {n_boot} resamples "
-                  "of the members of every point, combined in quadrature).", ""]
+                  f"{est['n_sets']} distinct data sets whose Eq. 5 fit counts; sem over the sets "
+                  f"{est['sem']:.4f}, ensemble bootstrap std of the mean {est['boot']:.4f} from "
+                  f"{n_boot} resamples of the members of every point, combined in quadrature).", ""]
     else:
-        lines += ["", f"{engine}: beta = **{est['mean']:.4f} +- {est['total']:.4f}** "
-                  f"({est['method']}; its error is the fit's, scaled by the reduced chi^2).", ""]
+        ub, ube, un = est["unjudged"]
+        jb, jbe = est["joint"]
+        lines += ["", f"{engine}: **{NO_LAW}**: no data set's Eq. 5 fit counts. Shown, not judged: "
+                  f"beta = {ub:.4f} +- {ube:.4f} (mean over {un} converged fits, sem)"
+                  + (f", joint fit beta = {jb:.4f} +- {jbe:.4f}" if math.isfinite(jb) else "")
+                  + ".", ""]
     for res, lab in zip(results, labels):
         tau = np.asarray(res["points"]["tau_r_mean"], dtype=float)
         n = np.asarray(res["points"]["n_particles"], dtype=float)
@@ -385,6 +478,46 @@ def read_calibration(path):
         return None
     with open(f) as fh:
         return json.load(fh)
+
+
+def beta_verdicts(name, est, src):
+    """The verdict rows of the 1/N law of one engine (RULES): beta against 1 and against the
+    paper's 0.84 +- 0.01 (free fits), and the paper's beta with gamma held at Eq. 7; or, with no
+    data set whose Eq. 5 fit counts, "no 1/N law" with the reasons."""
+    where = ", ".join(f"`{p}`" for p in src) or "no data"
+    claims = (f"1/N law, beta = 1 ({name})", f"paper's beta = 0.84 +- 0.01 ({name})")
+    if est is None:
+        return [(c, "not available", "no sweep") for c in claims]
+    if est["n_sets"] == 0:
+        ub, ube, un = est["unjudged"]
+        why = (" / ".join(est["no_law"]) + f" (beta shown, not judged: {ub:.4f} +- {ube:.4f} "
+               f"over {un} converged fits), {where}")
+        rows = [(c, NO_LAW, why) for c in claims]
+        bt = [r["beta_gamma_theory"] for r in est["rows"]
+              if not r["duplicate"] and math.isfinite(r["beta_gamma_theory"])]
+        if bt:
+            rows.append((f"paper's beta, gamma held at Eq. 7 ({name})", NO_LAW,
+                         f"judged only over the sets whose free Eq. 5 fit counts: none (section 1); "
+                         f"shown, not judged: beta = {np.mean(bt):.4f} "
+                         f"(mean over {len(bt)} sets), {where}"))
+        return rows
+    n_out = sum(1 for r in est["rows"] if not r["duplicate"] and not r["counts"])
+    left = (f"; {n_out} set(s) left out: " + " / ".join(
+        f"{r['label']}: " + "; ".join(r["reasons"]) for r in est["rows"]
+        if not r["duplicate"] and not r["counts"])) if n_out else ""
+    base = f" (mean over {est['n_sets']} set(s) whose Eq. 5 fit counts{left}), {where}"
+    rows = []
+    for c, claim, claim_err in ((claims[0], 1.0, 0.0), (claims[1], PAPER_BETA, PAPER_BETA_ERR)):
+        v, z = verdict(est["mean"], est["total"], claim, claim_err)
+        rows.append((c, v, evidence("beta", est["mean"], est["total"], claim, claim_err, z) + base))
+    bt, bte = est["beta_gamma_theory"]
+    if math.isfinite(bt):
+        v, z = verdict(bt, bte, PAPER_BETA, PAPER_BETA_ERR)
+        rows.append((f"paper's beta, gamma held at Eq. 7 ({name})", v,
+                     evidence("beta", bt, bte, PAPER_BETA, PAPER_BETA_ERR, z)
+                     + " (sem over the same sets; the fixed-gamma fits' own alpha and chi^2 are "
+                       "not in /fits and not checked)" + base))
+    return rows
 
 
 # --------------------------------------------------------------------------- running
@@ -472,11 +605,10 @@ def main(argv=None):
     md = ["# tapdecay bridge report: the 1/N law, the launch assumption, the eps^D rule", "",
           f"Generated by `postprocess/report.py` (tapdecay "
           f"{tdio.to_str(dem_res[0]['attrs'].get('tapdecay_version', '?')) if dem_res else '?'}). "
-          f"Every number below is read from the file named next to it; rules: "
-          f"**holds** if within {Z_HOLDS:g} combined sigma of the claim, **holds approximately** "
-          f"if within {REL_APPROX:.0%} of it, else **fails**; **inconclusive** if within "
-          f"{Z_HOLDS:g} sigma but with an error bar wider than {REL_APPROX:.0%} of the claim "
-          "(docs/bridge.md).", ""]
+          "Every number below is read from the file named next to it.", "",
+          "## The verdict rules", ""] + [f"- {r}" for r in RULES] + [
+          "- The kernel calibration (section 5) has no sigma: its claim holds for a mean relative "
+          "L2 distance of ln E <= 0.1, is marginal up to 0.3 and fails beyond.", ""]
     verdicts = []
 
     lines, dem_est = beta_section("## 1. The 1/N law: tau_r = alpha/N^beta + gamma (Eq. 5)\n\n"
@@ -497,22 +629,7 @@ def main(argv=None):
         md += lines
         blocks.append((f"BSR {lab}", est, [res["path"]]))
     for name, est, src in blocks:
-        where = ", ".join(f"`{p}`" for p in src) or "no data"
-        if est is None:
-            verdicts += [(f"1/N law, beta = 1 ({name})", "not available", "no sweep"),
-                         (f"paper's beta = 0.84 +- 0.01 ({name})", "not available", "no sweep")]
-            continue
-        v, z = verdict(est["mean"], est["total"], 1.0)
-        verdicts.append((f"1/N law, beta = 1 ({name})", v,
-                         f"beta = {est['mean']:.4f} +- {est['total']:.4f} ({z:+.1f} sigma), {where}"))
-        v, z = verdict(est["mean"], est["total"], PAPER_BETA, PAPER_BETA_ERR)
-        verdicts.append((f"paper's beta = 0.84 +- 0.01 ({name})", v,
-                         f"beta = {est['mean']:.4f} +- {est['total']:.4f} ({z:+.1f} sigma), {where}"))
-        bt, bte = est["beta_gamma_theory"]
-        if math.isfinite(bt):
-            v, z = verdict(bt, bte, PAPER_BETA, PAPER_BETA_ERR)
-            verdicts.append((f"paper's beta, gamma held at Eq. 7 ({name})", v,
-                             f"beta = {bt:.4f} +- {bte:.4f} (sem over sets; {z:+.1f} sigma), {where}"))
+        verdicts += beta_verdicts(name, est, src)
 
     lines, ratios = launch_section(dem_res + bsr_res, dem_lab + bsr_lab)
     md += lines
@@ -520,10 +637,12 @@ def main(argv=None):
         r = np.concatenate([np.asarray(x["points"]["launch_velocity_mean"], float) /
                             np.asarray(x["points"]["v_peak"], float) for x in dem_res])
         r = r[np.isfinite(r)]
-        v, _ = verdict(float(r.mean()), float(r.std(ddof=1)), 1.0)
+        v, z = verdict(float(r.mean()), float(r.std(ddof=1)), 1.0)
         verdicts.append(("launch at v_peak (DEM)", v,
-                         f"launch/v_peak = {r.mean():.3f} (range {r.min():.3f}-{r.max():.3f}, "
-                         f"{r.size} points), {', '.join(f'`{p}`' for p in dem)}"))
+                         evidence("launch/v_peak", float(r.mean()), float(r.std(ddof=1)), 1.0,
+                                  0.0, z, 3)
+                         + f" (sigma: the std over the {r.size} points; range "
+                         f"{r.min():.3f}-{r.max():.3f}), {', '.join(f'`{p}`' for p in dem)}"))
         rows = [x for x in dem_est["rows"] if x["usable"] and not x["duplicate"]]
         g_fit = np.array([x["gamma"] for x in rows])
         g_th = np.array([x["gamma_theory"] for x in rows])
@@ -534,13 +653,28 @@ def main(argv=None):
                f"{np.mean(g_l / g_th):.3f} x Eq. 7 on average. Holding gamma at Eq. 7 gives "
                f"beta = {fmt_pm(*dem_est['beta_gamma_theory'])}, at 2 v_launch/g "
                f"beta = {fmt_pm(*dem_est['beta_gamma_launch'])} (mean +- sem over the sets).", ""]
-        n_neg = int(np.sum(g_fit < 0))
-        v = "fails" if n_neg > 0 else verdict(float(np.mean(g_fit / g_th)),
-                                              float(np.std(g_fit / g_th, ddof=1)), 1.0)[0]
-        verdicts.append(("free-fit gamma = 2 v_peak/g (Eq. 7) (DEM)", v,
-                         f"{n_neg} of {len(rows)} sets fit gamma < 0; ratio "
-                         f"{np.min(g_fit / g_th):.3g}..{np.max(g_fit / g_th):.3g}, "
-                         + ", ".join(f"`{p}`" for p in dem)))
+        # The claim rests on the free fits' gamma: only the sets whose Eq. 5 fit counts.
+        counted = [x for x in rows if x["counts"]]
+        where = ", ".join(f"`{p}`" for p in dem)
+        if not counted:
+            verdicts.append(("free-fit gamma = 2 v_peak/g (Eq. 7) (DEM)", NO_LAW,
+                             f"no DEM set's Eq. 5 fit counts (section 1); shown, not judged: "
+                             f"gamma_fit/gamma_Eq7 = {np.min(g_fit / g_th):.3g}.."
+                             f"{np.max(g_fit / g_th):.3g} over {len(rows)} converged fits, "
+                             f"{int(np.sum(g_fit < 0))} with gamma < 0, {where}"))
+        else:
+            ratio = np.array([x["gamma"] / x["gamma_theory"] for x in counted])
+            n_neg = int(np.sum(ratio < 0))
+            if n_neg > 0:  # a negative flight time is no flight time: fails whatever the sigma
+                v, ev = "fails", f"{n_neg} of {len(counted)} counted sets fit gamma < 0"
+            else:
+                sd = float(np.std(ratio, ddof=1)) if ratio.size > 1 else math.nan
+                v, z = verdict(float(ratio.mean()), sd, 1.0)
+                ev = evidence("gamma_fit/gamma_Eq7", float(ratio.mean()), sd, 1.0, 0.0, z, 3) \
+                    + " (sigma: the std over the sets)"
+            verdicts.append(("free-fit gamma = 2 v_peak/g (Eq. 7) (DEM)", v,
+                             f"{ev}; ratio {ratio.min():.3g}..{ratio.max():.3g} over "
+                             f"{len(counted)} set(s), {where}"))
 
     lines, vd = eps_d_section(eps_d)
     md += lines
@@ -593,12 +727,12 @@ def main(argv=None):
         st = calibrate.summary_errors(cal)
         tv = max(st["train_l2"], st["validate_l2"])
         taus = [abs(e["tau_r_rel_err"]) for e in cal["validate"]]
-        v = "holds" if tv <= 0.1 else ("holds approximately" if tv <= 0.3 else "fails")
+        v = "holds" if tv <= 0.1 else (f"marginal (rel. L2 {tv:.2f})" if tv <= 0.3 else "fails")
         verdicts.append((f"one kernel parameter ({cal['param_name']}) reproduces the DEM's E(t) "
                          f"over N (BSR; fitted on {cal.get('objective', 'lnE')})", v,
                          f"{cal['param_name']} = {cal['best']:.4g}; mean rel. L2 of ln E "
                          f"training {st['train_l2']:.3f}, validation {st['validate_l2']:.3f} "
-                         f"(rule: <= 0.1 holds, <= 0.3 approx.); mean |tau_r error| training "
+                         f"(rule: <= 0.1 holds, <= 0.3 marginal); mean |tau_r error| training "
                          f"{st['train_tau']:.2f}, validation {st['validate_tau']:.2f} (largest "
                          f"{max(taus) if taus else math.nan:.2f}), `{cal_dir}/calibration.json`"))
     if not cal_found:

@@ -163,8 +163,16 @@ def _tau_model(n, a, b, c):
 def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, noise=0.015,
                   gamma_factor=0.97, all_failed=True,
                   fits=True, drop=None, seed=7, swept="scene.n_particles,contact.restitution,"
-                                                   "tap.amplitude_over_d"):
-    """Write a results.h5; returns the per-set fit rows (dicts). ``drop`` deletes paths."""
+                                                   "tap.amplitude_over_d",
+                  tau_of=None, fitter="scipy", failures=True):
+    """Write a results.h5; returns the per-set fit rows (dicts). ``drop`` deletes paths.
+    ``tau_of(n, alpha_launch, gamma_launch)``: the noise-free tau_r of a member (default: the
+    Eq. 5 law above with ``beta``); ``fitter="tapdecay"`` fits Eq. 5 with tapdecay's own fitter
+    (postprocess/tdtheory.py, as the C++ sweep does: errors scaled by the reduced chi^2) instead
+    of scipy; ``failures=False`` leaves out the failed and not-at-rest members."""
+    if tau_of is None:
+        def tau_of(n, al, gl):
+            return 0.6 * al / n ** beta + gamma_factor * gl
     rng = np.random.default_rng(seed)
     runs = {k: [] for k in ("point", "member", "status", "message", "file", "n_particles",
                             "restitution", "amplitude_over_d", "frequency", "diameter",
@@ -191,14 +199,14 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
             for m in range(members):
                 vl = (1 + eps) * v_peak * (1 - 0.03 / n) * (1 + 0.002 * rng.standard_normal())
                 al, gl, _ = theory(eps, vl, n)
-                tau = (0.6 * al / n ** beta + gamma_factor * gl)
+                tau = tau_of(n, al, gl)
                 tau *= 1 + noise * rng.standard_normal()
                 status, msg = "at_rest", ""
-                if s == 0 and n == ns[-1] and m == members - 1:
+                if failures and s == 0 and n == ns[-1] and m == members - 1:
                     status, msg, tau = "not_at_rest", "t_max reached", math.nan
-                if s == 1 and n == ns[0] and m == 0:
+                if failures and s == 1 and n == ns[0] and m == 0:
                     status, msg, tau = "failed", "synthetic failure", math.nan
-                if all_failed and s == 2 and n == ns[1]:
+                if failures and all_failed and s == 2 and n == ns[1]:
                     status, msg, tau = "failed", "synthetic failure of a whole point", math.nan
                 e0 = 0.5 * n * MASS * v_peak ** 2
                 e_max = 0.5 * n * MASS * vl ** 2
@@ -267,12 +275,20 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
         y = P["tau_r_mean"][sel]
         sem = np.nan_to_num(P["tau_r_sem"][sel])
         sig = np.hypot(sem, 0.005 * y)
-        p0 = (y[0] - y[-1], 1.0, y[-1])
-        popt, pcov = curve_fit(_tau_model, n, y, p0=p0, sigma=sig, absolute_sigma=True,
-                               maxfev=20000)
-        err = np.sqrt(np.diag(pcov))
-        chi2 = float(np.sum(((y - _tau_model(n, *popt)) / sig) ** 2)) / max(len(y) - 3, 1)
-        fit_rows.append(dict(set=s, n_points=int(sel.sum()), converged=1,
+        if fitter == "tapdecay":
+            import tdtheory  # postprocess/ on sys.path, as the tests set it
+            f = tdtheory.fit_rest_time([(n, y, sig)])[0]
+            popt = np.array([f["alpha"], f["beta"], f["gamma"]])
+            err = np.array([f["alpha_err"], f["beta_err"], f["gamma_err"]])
+            chi2, conv = f["reduced_chi2"], int(f["converged"])
+        else:
+            conv = 1
+            p0 = (y[0] - y[-1], 1.0, y[-1])
+            popt, pcov = curve_fit(_tau_model, n, y, p0=p0, sigma=sig, absolute_sigma=True,
+                                   maxfev=20000)
+            err = np.sqrt(np.diag(pcov))
+            chi2 = float(np.sum(((y - _tau_model(n, *popt)) / sig) ** 2)) / max(len(y) - 3, 1)
+        fit_rows.append(dict(set=s, n_points=int(sel.sum()), converged=conv,
                              label=f"eps={eps:g}, A/d={ad:g}", restitution=eps,
                              amplitude_over_d=ad, alpha=popt[0], alpha_err=err[0], beta=popt[1],
                              beta_err=err[1], gamma=popt[2], gamma_err=err[2],
@@ -287,7 +303,8 @@ def write_results(path, sets=DEFAULT_SETS, ns=DEFAULT_NS, members=3, beta=0.84, 
             out.append((y - _tau_model(n, a, b, c)) / sig)
         return np.concatenate(out)
 
-    x0 = [1.0] + [v for (_, _, _, po) in joint_data for v in (po[0], po[2])]
+    x0 = [1.0] + [v if math.isfinite(v) else 1.0 for (_, _, _, po) in joint_data
+                  for v in (po[0], po[2])]
     js = least_squares(resid, x0)
     jac = js.jac
     cov = np.linalg.pinv(jac.T @ jac)
