@@ -9,7 +9,9 @@ Sections: the 1/N law (beta from the DEM sweeps of #2 and from the BSR sweep, un
 include the ensemble spread by a bootstrap over the members of each point, against beta = 1 and
 the paper's 0.84 +- 0.01); the launch assumption (measured launch speed against v_peak, gamma and
 beta with it); the eps^D rule (slot2d/box3d sweeps, when present); the engines' comparison and the
-kernel calibration (when their outputs are present); a verdict per claim.
+kernel calibration (when their outputs are present); a verdict per claim, by the rules of RULES
+(printed at the top of the report; docs/bridge.md, "Reading the verdicts"): holds within 2 combined
+sigma, marginal to 3, fails beyond; a beta only from an Eq. 5 fit that counts, else "no 1/N law".
 
 Defaults: RUNS/fig2a/results.h5 and RUNS/fig2b/results.h5 (DEM), RUNS/bsr_beta/results.h5 (BSR),
 every RUNS/*/results.h5 whose case has scene.type slot2d or box3d (eps^D), RUNS/calibration and
