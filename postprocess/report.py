@@ -492,8 +492,11 @@ def beta_verdicts(name, est, src):
         return [(c, "not available", "no sweep") for c in claims]
     if est["n_sets"] == 0:
         ub, ube, un = est["unjudged"]
-        why = (" / ".join(est["no_law"]) + f" (beta shown, not judged: {ub:.4f} +- {ube:.4f} "
-               f"over {un} converged fits), {where}")
+        jb, jbe = est["joint"]
+        shown = ([f"{ub:.4f} +- {ube:.4f} over {un} converged fits"] if un else []) + (
+            [f"joint fit {jb:.4f} +- {jbe:.4f}"] if math.isfinite(jb) else [])
+        why = (" / ".join(est["no_law"]) + (f" (beta shown, not judged: {'; '.join(shown)})"
+                                             if shown else "") + f", {where}")
         rows = [(c, NO_LAW, why) for c in claims]
         bt = [r["beta_gamma_theory"] for r in est["rows"]
               if not r["duplicate"] and math.isfinite(r["beta_gamma_theory"])]
