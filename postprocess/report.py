@@ -93,7 +93,7 @@ def verdict(value, err, claim, claim_err=0.0, rel_inconclusive=REL_INCONCLUSIVE,
 
 
 def evidence(name, value, err, claim, claim_err, z, digits=4):
-    """'NAME = v +- e against c +- ce: z = +x.x sigma (combined sigma s)', the numbers a verdict
+    """'NAME = v +- e against c +- ce: +x.x sigma (combined sigma s)', the numbers a verdict
     rests on."""
     comb = math.hypot(err, claim_err or 0.0) if math.isfinite(err) else float("nan")
     c = f"{claim:.{digits}g}" + (f" +- {claim_err:.{digits}g}" if claim_err else "")
