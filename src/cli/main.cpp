@@ -10,6 +10,7 @@
 //   tapdecay schema [--markdown | --output T | --python] every case key; or an output table's
 //   fields tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored
 //   trajectories
+//   tapdecay export lammps CASE.toml OUTDIR [--set ...] the case as a LAMMPS deck (docs/lammps.md)
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -23,6 +24,7 @@
 #include <fmt/format.h>
 
 #include "tapdecay/app/checkpoint.hpp"
+#include "tapdecay/app/export_lammps.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/progress.hpp"
@@ -305,6 +307,19 @@ int cmd_check(const std::string& file, const std::vector<std::string>& sets) {
   return kExitOk;
 }
 
+// `tapdecay export lammps`: the deck, data file, case and README into outdir (docs/lammps.md).
+int cmd_export_lammps(const std::string& file, const std::vector<std::string>& sets,
+                      const std::string& outdir) {
+  const app::LammpsExport e = app::export_lammps(load(file, sets));
+  app::write_lammps_export(e, outdir);
+  std::printf("wrote %s/{%s, %s, %s, %s}: %d particles, a frame every %lld steps\n", outdir.c_str(),
+              app::kLammpsDeck, app::kLammpsData, app::kLammpsCase, app::kLammpsReadme,
+              e.n_particles, static_cast<long long>(e.sample_every));
+  std::printf("run: cd %s && lmp -in %s; then: tapdecay import lammps %s\n", outdir.c_str(),
+              app::kLammpsDeck, outdir.c_str());
+  return kExitOk;
+}
+
 // Every option's value; CLI11 writes into these while parsing.
 struct Options {
   std::string file, n_list = "1:20";
@@ -318,6 +333,7 @@ struct Options {
   std::string schema_output;
   bool schema_python = false;
   std::string cg_out;
+  std::string outdir;  // export lammps
   bridge::ContinuumStart cont;
   std::string cont_rec = "first_order";
   CLI::Option* cont_opt = nullptr;
@@ -325,6 +341,7 @@ struct Options {
 
 struct Subcommands {
   CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
+  CLI::App* export_lammps = nullptr;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -440,6 +457,17 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 }
 // --- end bridge
 
+// `tapdecay export lammps CASE OUTDIR` (docs/lammps.md).
+CLI::App* add_export(CLI::App& app, Options& o) {
+  auto* ex = app.add_subcommand("export", "Write a case for another code to run (docs/lammps.md)");
+  ex->require_subcommand(1);
+  auto* lammps = add_case_subcommand(*ex, o, "lammps",
+                                     "The case as a LAMMPS input deck and data file, with the "
+                                     "output `tapdecay import lammps` reads");
+  lammps->add_option("outdir", o.outdir, "Folder to write into")->required();
+  return lammps;
+}
+
 // Runs the parsed subcommand; throws what the commands throw.
 int dispatch(const Subcommands& sub, Options& o) {
   if (*sub.run) return cmd_run(o.file, o.sets, o.quiet, o.checkpoint);
@@ -450,6 +478,7 @@ int dispatch(const Subcommands& sub, Options& o) {
                       o.theory_eval);
   if (*sub.fit) return cmd_fit(o.fit_table, o.absolute_sigma);
   if (*sub.check) return cmd_check(o.file, o.sets);
+  if (*sub.export_lammps) return cmd_export_lammps(o.file, o.sets, o.outdir);
   if (*sub.schema) return cmd_schema(o.markdown, o.schema_output, o.schema_python);
   if (*sub.cg) {
     if (*o.cont_opt) o.cont.reconstruction = bsr::parse_reconstruction(o.cont_rec);
@@ -479,6 +508,7 @@ int main(int argc, char** argv) {
   sub.check = add_case_subcommand(app, o, "check", "Validate a case and print it fully resolved");
   sub.schema = add_schema(app, o);
   sub.cg = add_cg(app, o);
+  sub.export_lammps = add_export(app, o);
 
   try {
     app.parse(argc, argv);
