@@ -11,6 +11,7 @@
 //   fields tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored
 //   trajectories
 //   tapdecay export lammps CASE.toml OUTDIR [--set ...] the case as a LAMMPS deck (docs/lammps.md)
+//   tapdecay import mercury CASE.toml PREFIX [-o RUNFILE]   a MercuryDPM run into a run file
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -25,6 +26,8 @@
 
 #include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/app/export_lammps.hpp"
+#include "tapdecay/app/import.hpp"
+#include "tapdecay/app/import_mercury.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/limits.hpp"
 #include "tapdecay/app/progress.hpp"
@@ -320,6 +323,46 @@ int cmd_export_lammps(const std::string& file, const std::vector<std::string>& s
   return kExitOk;
 }
 
+// --- import (docs/import.md)
+// What every `import` reader takes: the case, the source's files, the output and the energy check.
+struct ImportArgs {
+  std::string source;  // the other code's files: a prefix or a folder
+  std::string out;     // default: output.directory/NAME.SOURCE.h5
+  double energy_tolerance = app::ImportOptions{}.energy_tolerance;
+  // MercuryDPM: its time of the tap's start and its height of the base at rest (NaN: not given).
+  double tap_start = std::nan(""), base = std::nan("");
+};
+
+// The run file of an imported run: written, its summary printed; the exit code as `run`'s.
+int finish_import(const app::ImportedRun& run, const core::Case& c, const ImportArgs& a) {
+  if (!(a.energy_tolerance > 0.0 && a.energy_tolerance <= 1e3))
+    throw InputError(
+        {"--energy-tolerance = " + std::to_string(a.energy_tolerance) + ": allowed (0, 1e3] E0"});
+  const std::filesystem::path out = a.out.empty()
+                                        ? std::filesystem::path(c.string("output.directory")) /
+                                              (app::run_name(c) + "." + run.source + ".h5")
+                                        : std::filesystem::path(a.out);
+  app::ImportOptions o;
+  o.energy_tolerance = a.energy_tolerance;
+  const app::RunRecord r = app::write_imported_run(run, out, o);
+  auto json = out;
+  json.replace_extension(".summary.json");
+  app::write_summary_json(json, r);
+  std::printf("%s", app::format_summary(r).c_str());
+  std::printf("wrote %s (imported from %s)\n", out.c_str(), run.source.c_str());
+  return r.status == "at_rest" ? kExitOk : kExitNotAtRest;
+}
+
+int cmd_import_mercury(const std::string& file, const std::vector<std::string>& sets,
+                       const ImportArgs& a) {
+  const core::Case c = load(file, sets).without_sweep();
+  app::MercuryOptions mo;
+  if (!std::isnan(a.tap_start)) mo.tap_start = a.tap_start;
+  if (!std::isnan(a.base)) mo.base = a.base;
+  return finish_import(app::read_mercury(c, a.source, mo), c, a);
+}
+// --- end import
+
 // Every option's value; CLI11 writes into these while parsing.
 struct Options {
   std::string file, n_list = "1:20";
@@ -337,11 +380,13 @@ struct Options {
   bridge::ContinuumStart cont;
   std::string cont_rec = "first_order";
   CLI::Option* cont_opt = nullptr;
+  ImportArgs import;
 };
 
 struct Subcommands {
   CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
   CLI::App* export_lammps = nullptr;
+  CLI::App *import, *import_mercury;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -468,6 +513,40 @@ CLI::App* add_export(CLI::App& app, Options& o) {
   return lammps;
 }
 
+// --- import (docs/import.md): `tapdecay import READER ...`; a reader adds its subcommand here.
+CLI::App* add_import_reader(CLI::App* parent, Options& o, const std::string& name,
+                            const std::string& description, const std::string& source_help) {
+  auto* sub = parent->add_subcommand(name, description);
+  sub->add_option("case", o.file, "Case file (TOML): the scene and settings of the source's run")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sub->add_option("source", o.import.source, source_help)->required();
+  sub->add_option("-o,--output", o.import.out,
+                  "Run file to write (default: output.directory/NAME.SOURCE.h5)");
+  add_set_option(sub, o);
+  sub->add_option("--energy-tolerance", o.import.energy_tolerance,
+                  "Refuse when E(t) from the frames differs from the source's energies by more "
+                  "(in E0)");
+  return sub;
+}
+
+CLI::App* add_import(CLI::App& app, Options& o, Subcommands& sub) {
+  auto* import =
+      app.add_subcommand("import", "Bring another DEM code's run into a run file (docs/import.md)");
+  import->require_subcommand(1);
+  sub.import_mercury = add_import_reader(
+      import, o, "mercury", "A MercuryDPM run: PREFIX.data (or PREFIX.data.N) and PREFIX.ene",
+      "MercuryDPM output prefix: PREFIX.data or PREFIX.data.0, PREFIX.data.1, ..., and PREFIX.ene");
+  sub.import_mercury->add_option("--tap-start", o.import.tap_start,
+                                 "MercuryDPM time of the tap's start, the rest state (default: "
+                                 "the first time step's)");
+  sub.import_mercury->add_option("--base", o.import.base,
+                                 "MercuryDPM height of the base at rest (default: the domain's "
+                                 "zmin, ymin in 2D)");
+  return import;
+}
+// --- end import
+
 // Runs the parsed subcommand; throws what the commands throw.
 int dispatch(const Subcommands& sub, Options& o) {
   if (*sub.run) return cmd_run(o.file, o.sets, o.quiet, o.checkpoint);
@@ -484,6 +563,7 @@ int dispatch(const Subcommands& sub, Options& o) {
     if (*o.cont_opt) o.cont.reconstruction = bsr::parse_reconstruction(o.cont_rec);
     return cmd_cg(o.file, o.cg_out, o.sets, *o.cont_opt ? &o.cont : nullptr);
   }
+  if (*sub.import_mercury) return cmd_import_mercury(o.file, o.sets, o.import);
   return kExitOk;
 }
 
@@ -509,6 +589,7 @@ int main(int argc, char** argv) {
   sub.schema = add_schema(app, o);
   sub.cg = add_cg(app, o);
   sub.export_lammps = add_export(app, o);
+  sub.import = add_import(app, o, sub);
 
   try {
     app.parse(argc, argv);
