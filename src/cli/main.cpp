@@ -12,6 +12,7 @@
 //   trajectories
 //   tapdecay export lammps CASE.toml OUTDIR [--set ...] the case as a LAMMPS deck (docs/lammps.md)
 //   tapdecay import mercury CASE.toml PREFIX [-o RUNFILE]   a MercuryDPM run into a run file
+//   tapdecay import lammps OUTDIR [-o RUNFILE]    an exported case's LAMMPS run (docs/lammps.md)
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -27,6 +28,7 @@
 #include "tapdecay/app/checkpoint.hpp"
 #include "tapdecay/app/export_lammps.hpp"
 #include "tapdecay/app/import.hpp"
+#include "tapdecay/app/import_lammps.hpp"
 #include "tapdecay/app/import_mercury.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/limits.hpp"
@@ -361,6 +363,13 @@ int cmd_import_mercury(const std::string& file, const std::vector<std::string>& 
   if (!std::isnan(a.base)) mo.base = a.base;
   return finish_import(app::read_mercury(c, a.source, mo), c, a);
 }
+
+// The LAMMPS run of an export folder (docs/lammps.md): its case is the folder's case.toml.
+int cmd_import_lammps(const ImportArgs& a) {
+  const app::ImportedRun run = app::read_lammps_run(a.source);
+  const auto file = std::filesystem::path(a.source) / app::kLammpsCase;
+  return finish_import(run, core::Case::from_string(run.case_text, file.string()), a);
+}
 // --- end import
 
 // Every option's value; CLI11 writes into these while parsing.
@@ -386,7 +395,7 @@ struct Options {
 struct Subcommands {
   CLI::App *run, *sweep, *theory, *fit, *check, *schema, *cg;
   CLI::App* export_lammps = nullptr;
-  CLI::App *import, *import_mercury;
+  CLI::App *import, *import_mercury, *import_lammps;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -543,6 +552,13 @@ CLI::App* add_import(CLI::App& app, Options& o, Subcommands& sub) {
   sub.import_mercury->add_option("--base", o.import.base,
                                  "MercuryDPM height of the base at rest (default: the domain's "
                                  "zmin, ymin in 2D)");
+  sub.import_lammps = import->add_subcommand(
+      "lammps", "The LAMMPS run of a `tapdecay export lammps` folder (docs/lammps.md)");
+  sub.import_lammps->add_option("outdir", o.import.source, "The export folder LAMMPS ran in")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  sub.import_lammps->add_option("-o,--output", o.import.out,
+                                "Run file to write (default: output.directory/NAME.lammps.h5)");
   return import;
 }
 // --- end import
@@ -564,6 +580,7 @@ int dispatch(const Subcommands& sub, Options& o) {
     return cmd_cg(o.file, o.cg_out, o.sets, *o.cont_opt ? &o.cont : nullptr);
   }
   if (*sub.import_mercury) return cmd_import_mercury(o.file, o.sets, o.import);
+  if (*sub.import_lammps) return cmd_import_lammps(o.import);
   return kExitOk;
 }
 

@@ -31,3 +31,15 @@ tapdecay_test(app_import_test SOURCES test_import.cpp LIBS tapdecay_app LABEL un
 target_compile_definitions(app_import_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>"
   TAPDECAY_POSTPROCESS="${PROJECT_SOURCE_DIR}/postprocess")
 add_dependencies(app_import_test tapdecay)
+# `tapdecay export lammps` without LAMMPS (docs/lammps.md).
+tapdecay_test(app_export_lammps_test SOURCES test_export_lammps.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
+target_compile_definitions(app_export_lammps_test PRIVATE TAPDECAY_CLI="$<TARGET_FILE:tapdecay>")
+add_dependencies(app_export_lammps_test tapdecay)
+
+# The LAMMPS round trip of one ball (needs `lmp`; label peers, skipped without it).
+add_test(NAME lammps.roundtrip_single_ball
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lammps_roundtrip.sh $<TARGET_FILE:tapdecay> lmp)
+set_tests_properties(lammps.roundtrip_single_ball PROPERTIES LABELS peers SKIP_RETURN_CODE 77
+  TIMEOUT 300)
+# `tapdecay import lammps` on LAMMPS-format files written by the test (docs/lammps.md).
+tapdecay_test(app_import_lammps_test SOURCES test_import_lammps.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
