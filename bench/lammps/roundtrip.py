@@ -12,8 +12,8 @@ columns: 1D columns (bench/lammps/column.toml) at >= 10 points over N, eps, A/d 
   Then Eq. 5 fitted (`tapdecay fit`) to the medians over N of both.
 box: the bed of bench/lammps/box3d.toml, frictionless and with mu = 0.5, --box-members packings
   (packing.seed + k) in each code: the relaxed bed's mean height, E(t) at a few times and tau_r.
-cg: `tapdecay cg` on the first box member of both codes: the coarse-grained density of the
-  relaxed bed and the bed's mean kinetic energy density at a few times.
+cg: `tapdecay cg` on every box member of both codes: the relaxed bed's coarse-grained mean height,
+  height and bulk density, and the coarse-grained kinetic energy at a few times.
 Raw results go to RESULTS/lammps_roundtrip.json, the tables to RESULTS/lammps_roundtrip.md.
 """
 import argparse
@@ -193,24 +193,36 @@ def box(a, pool):
     return rows
 
 
+def cg_measures(cg_file):
+    """From `tapdecay cg`'s 1D fields: the bed's mean height, bulk density and height at rest (t = 0),
+    and the coarse-grained kinetic energy (flow + thermal, J) at E_TIMES."""
+    with h5py.File(cg_file, "r") as f:
+        g = f["coarse_grain"]
+        t, z, rho = g["time"][()], g["z"][()], g["density"][()]
+        ke = g["kinetic_energy_flow"][()] + g["kinetic_energy_thermal"][()]
+    r0 = rho[0]
+    z_cm = float(np.sum(z * r0) / np.sum(r0))
+    bulk = float(np.median(r0[(z > 0.25 * z_cm) & (z < 1.5 * z_cm)]))
+    top = float(z[np.nonzero(r0 >= 0.5 * bulk)[0][-1]])
+    return {"z_cm": z_cm, "bulk_density": bulk, "height": top,
+            "kinetic": {str(x): float(np.interp(x, t, ke)) for x in E_TIMES[1:]}}
+
+
 def cg(a, box_rows):
-    """`tapdecay cg` on the first packing of the frictionless bed in both codes."""
-    out = {}
-    eng, lmp = box_rows[0]["files"][0]
-    for code, run_file in (("engine", eng), ("lammps", lmp)):
-        cg_file = run_file[:-3] + ".cg.h5"
-        sh([a.tapdecay, "cg", run_file, "-o", cg_file])
-        with h5py.File(cg_file, "r") as f:
-            names = []
-            f.visit(names.append)
-            out[code] = {"file": cg_file, "datasets": names}
-            grp = f[[n for n in names if n.endswith("density")][0]]
-            rho = grp[()]
-            t = f[[n for n in names if n.endswith("time")][0]][()]
-            out[code]["time"] = t.tolist()
-            out[code]["density_t0_mean"] = float(np.mean(rho[0]))
-            out[code]["density_t0_max"] = float(np.max(rho[0]))
-            out[code]["density_mean_over_time"] = [float(np.mean(r)) for r in rho]
+    """`tapdecay cg` on every packing of each bed in both codes."""
+    out = []
+    for row in box_rows:
+        got = {"engine": [], "lammps": []}
+        for eng, lmp in row["files"]:
+            for code, run_file in (("engine", eng), ("lammps", lmp)):
+                cg_file = run_file[:-3] + ".cg.h5"
+                sh([a.tapdecay, "cg", run_file, "-o", cg_file])
+                got[code].append(cg_measures(cg_file))
+        r = {"bed": row["bed"]}
+        for code, ms in got.items():
+            r[code] = {k: spread([m[k] for m in ms]) for k in ("z_cm", "bulk_density", "height")}
+            r[code]["kinetic"] = {x: spread([m["kinetic"][x] for m in ms]) for x in ms[0]["kinetic"]}
+        out.append(r)
     return out
 
 
@@ -251,12 +263,20 @@ def markdown(res):
                          f"{fmt_spread(r['lammps']['energy_over_e0'][str(t)])} |")
         L.append("")
     if "cg" in res:
-        e, l = res["cg"]["engine"], res["cg"]["lammps"]
-        L += ["## `tapdecay cg` on the first frictionless packing", "",
-              "| quantity | tapdecay | LAMMPS |", "|---|---|---|",
-              f"| mean CG density at t = 0 | {e['density_t0_mean']:.5g} | {l['density_t0_mean']:.5g} |",
-              f"| max CG density at t = 0 | {e['density_t0_max']:.5g} | {l['density_t0_max']:.5g} |",
-              f"| snapshots | {len(e['time'])} | {len(l['time'])} |", ""]
+        L += ["## `tapdecay cg` on the box beds: median [min, max] over the packings", "",
+              "From the 1D coarse-grained fields (default coarse_grain settings): at t = 0 the bed's "
+              "mean height and height (where the density falls below half its bulk value), and the "
+              "bulk density; the coarse-grained kinetic energy (flow + thermal) at later times.", "",
+              "| bed | quantity | tapdecay | LAMMPS |", "|---|---|---|---|"]
+        for r in res["cg"]:
+            e, l = r["engine"], r["lammps"]
+            L.append(f"| {r['bed']} | z_cm / d | {fmt_spread(e['z_cm'], 200, 5)} | {fmt_spread(l['z_cm'], 200, 5)} |")
+            L.append(f"| {r['bed']} | height / d | {fmt_spread(e['height'], 200, 4)} | {fmt_spread(l['height'], 200, 4)} |")
+            L.append(f"| {r['bed']} | bulk density (kg/m) | {fmt_spread(e['bulk_density'])} | {fmt_spread(l['bulk_density'])} |")
+            for x in e["kinetic"]:
+                L.append(f"| {r['bed']} | CG kinetic energy at {x} s (J) | {fmt_spread(e['kinetic'][x])} | "
+                         f"{fmt_spread(l['kinetic'][x])} |")
+        L.append("")
     return "\n".join(L) + "\n"
 
 
