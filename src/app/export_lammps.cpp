@@ -261,11 +261,12 @@ std::string deck_tap(const PreparedRun& run, const Timing& t, const LammpsContac
       "append yes\n"
       "fix thermo_out all print {0} \"$(step) $(v_t:%.17g) $(c_ke:%.17g) $(c_erot:%.17g)\" "
       "file {3} screen no title \"# step time_s ke_J erot_J\"\n"
-      "# Settled (to end the run; the importer applies the rest rule): the kinetic energy, "
-      "averaged\n# over protocol.settle_window, below settle_kinetic_fraction x rest_threshold x "
-      "E0 after the tap.\n"
-      "fix kinetic_window all ave/time {0} 1 {0} v_kinetic ave window {4}\n"
-      "variable settled equal (v_t>={5})*(f_kinetic_window<={6})\nthermo {0}\n",
+      "# Settled (to end the run; the importer applies the rest rule): after the tap, the kinetic "
+      "energy\n# below settle_kinetic_fraction x rest_threshold x E0 at each of the frames of "
+      "protocol.settle_window.\n"
+      "variable quiet equal v_kinetic<={6}\n"
+      "fix quiet_window all ave/time {0} 1 {0} v_quiet ave window {4}\n"
+      "variable settled equal (v_t>={5})*(f_quiet_window>=0.999999)\nthermo {0}\n",
       t.sample_every, kLammpsDump, cols, kLammpsThermo, t.window, num(t.settle_from),
       num(t.kinetic_limit));
   if (base_moves(run))
