@@ -12,7 +12,9 @@
 //   tapdecay schema [--markdown | --output T | --python] every case key; or an output table's
 //   fields tapdecay cg RUNFILE [-o OUT] [--set key=value]     coarse-grain a run's stored
 //   trajectories
+//   tapdecay export lammps CASE.toml OUTDIR [--set ...] the case as a LAMMPS deck (docs/lammps.md)
 //   tapdecay import mercury CASE.toml PREFIX [-o RUNFILE]   a MercuryDPM run into a run file
+//   tapdecay import lammps OUTDIR [-o RUNFILE]    an exported case's LAMMPS run (docs/lammps.md)
 // Exit codes: 0 ok, 1 a run failed, 2 invalid input, 3 a run did not come to rest by max_time.
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -26,7 +28,9 @@
 #include <fmt/format.h>
 
 #include "tapdecay/app/checkpoint.hpp"
+#include "tapdecay/app/export_lammps.hpp"
 #include "tapdecay/app/import.hpp"
+#include "tapdecay/app/import_lammps.hpp"
 #include "tapdecay/app/import_mercury.hpp"
 #include "tapdecay/app/keys.hpp"
 #include "tapdecay/app/limits.hpp"
@@ -328,6 +332,19 @@ int cmd_check(const std::string& file, const std::vector<std::string>& sets) {
   return kExitOk;
 }
 
+// `tapdecay export lammps`: the deck, data file, case and README into outdir (docs/lammps.md).
+int cmd_export_lammps(const std::string& file, const std::vector<std::string>& sets,
+                      const std::string& outdir) {
+  const app::LammpsExport e = app::export_lammps(load(file, sets));
+  app::write_lammps_export(e, outdir);
+  std::printf("wrote %s/{%s, %s, %s, %s}: %d particles, a frame every %lld steps\n", outdir.c_str(),
+              app::kLammpsDeck, app::kLammpsData, app::kLammpsCase, app::kLammpsReadme,
+              e.n_particles, static_cast<long long>(e.sample_every));
+  std::printf("run: cd %s && lmp -in %s; then: tapdecay import lammps %s\n", outdir.c_str(),
+              app::kLammpsDeck, outdir.c_str());
+  return kExitOk;
+}
+
 // --- import (docs/import.md)
 // What every `import` reader takes: the case, the source's files, the output and the energy check.
 struct ImportArgs {
@@ -366,6 +383,13 @@ int cmd_import_mercury(const std::string& file, const std::vector<std::string>& 
   if (!std::isnan(a.base)) mo.base = a.base;
   return finish_import(app::read_mercury(c, a.source, mo), c, a);
 }
+
+// The LAMMPS run of an export folder (docs/lammps.md): its case is the folder's case.toml.
+int cmd_import_lammps(const ImportArgs& a) {
+  const app::ImportedRun run = app::read_lammps_run(a.source);
+  const auto file = std::filesystem::path(a.source) / app::kLammpsCase;
+  return finish_import(run, core::Case::from_string(run.case_text, file.string()), a);
+}
 // --- end import
 
 // Every option's value; CLI11 writes into these while parsing.
@@ -383,6 +407,7 @@ struct Options {
   std::string schema_output;
   bool schema_python = false;
   std::string cg_out;
+  std::string outdir;  // export lammps
   bridge::ContinuumStart cont;
   std::string cont_rec = "first_order";
   CLI::Option* cont_opt = nullptr;
@@ -391,7 +416,8 @@ struct Options {
 
 struct Subcommands {
   CLI::App *run, *sweep, *merge, *theory, *fit, *check, *schema, *cg;
-  CLI::App *import, *import_mercury;
+  CLI::App* export_lammps = nullptr;
+  CLI::App *import, *import_mercury, *import_lammps;
 };
 
 void add_set_option(CLI::App* sub, Options& o) {
@@ -522,6 +548,17 @@ CLI::App* add_cg(CLI::App& app, Options& o) {
 }
 // --- end bridge
 
+// `tapdecay export lammps CASE OUTDIR` (docs/lammps.md).
+CLI::App* add_export(CLI::App& app, Options& o) {
+  auto* ex = app.add_subcommand("export", "Write a case for another code to run (docs/lammps.md)");
+  ex->require_subcommand(1);
+  auto* lammps = add_case_subcommand(*ex, o, "lammps",
+                                     "The case as a LAMMPS input deck and data file, with the "
+                                     "output `tapdecay import lammps` reads");
+  lammps->add_option("outdir", o.outdir, "Folder to write into")->required();
+  return lammps;
+}
+
 // --- import (docs/import.md): `tapdecay import READER ...`; a reader adds its subcommand here.
 CLI::App* add_import_reader(CLI::App* parent, Options& o, const std::string& name,
                             const std::string& description, const std::string& source_help) {
@@ -552,6 +589,13 @@ CLI::App* add_import(CLI::App& app, Options& o, Subcommands& sub) {
   sub.import_mercury->add_option("--base", o.import.base,
                                  "MercuryDPM height of the base at rest (default: the domain's "
                                  "zmin, ymin in 2D)");
+  sub.import_lammps = import->add_subcommand(
+      "lammps", "The LAMMPS run of a `tapdecay export lammps` folder (docs/lammps.md)");
+  sub.import_lammps->add_option("outdir", o.import.source, "The export folder LAMMPS ran in")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  sub.import_lammps->add_option("-o,--output", o.import.out,
+                                "Run file to write (default: output.directory/NAME.lammps.h5)");
   return import;
 }
 // --- end import
@@ -567,12 +611,14 @@ int dispatch(const Subcommands& sub, Options& o) {
                       o.theory_eval);
   if (*sub.fit) return cmd_fit(o.fit_table, o.absolute_sigma);
   if (*sub.check) return cmd_check(o.file, o.sets);
+  if (*sub.export_lammps) return cmd_export_lammps(o.file, o.sets, o.outdir);
   if (*sub.schema) return cmd_schema(o.markdown, o.schema_output, o.schema_python);
   if (*sub.cg) {
     if (*o.cont_opt) o.cont.reconstruction = bsr::parse_reconstruction(o.cont_rec);
     return cmd_cg(o.file, o.cg_out, o.sets, *o.cont_opt ? &o.cont : nullptr);
   }
   if (*sub.import_mercury) return cmd_import_mercury(o.file, o.sets, o.import);
+  if (*sub.import_lammps) return cmd_import_lammps(o.import);
   return kExitOk;
 }
 
@@ -598,6 +644,7 @@ int main(int argc, char** argv) {
   sub.check = add_case_subcommand(app, o, "check", "Validate a case and print it fully resolved");
   sub.schema = add_schema(app, o);
   sub.cg = add_cg(app, o);
+  sub.export_lammps = add_export(app, o);
   sub.import = add_import(app, o, sub);
 
   try {

@@ -115,7 +115,14 @@ class CliTest : public ::testing::Test {
   }
   fs::path out_dir() const { return dir_ / "out"; }
   std::string out_set() const { return " --set 'output.directory=\"" + out_dir().string() + "\"'"; }
-  static std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+  // A path in single quotes for the shell (built by appending: GCC 12 warns falsely on
+  // "'" + string + "'").
+  static std::string q(const fs::path& p) {
+    std::string s(1, '\'');
+    s += p.string();
+    s += '\'';
+    return s;
+  }
 
   std::string prefix_;
   fs::path dir_;
