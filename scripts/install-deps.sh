@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Install everything tapdecay needs on Debian 12 (bookworm), idempotently.
 # Usage (as root): scripts/install-deps.sh [--with-peers]
-#   --with-peers  also install the peer DEM code LAMMPS (used by bench/ only).
+#   --with-peers  also install the peer DEM code LAMMPS (bench/lammps/, the tests labelled peers;
+#                 .ci/run uses it).
 set -euo pipefail
 
 pkgs=(
