@@ -9,3 +9,6 @@ add_executable(tapdecay_cg_fft cg_fft.cpp)
 target_link_libraries(tapdecay_cg_fft PRIVATE tapdecay_bridge tapdecay_warnings)
 add_executable(tapdecay_box3d_throughput box3d_throughput.cpp)
 target_link_libraries(tapdecay_box3d_throughput PRIVATE tapdecay_app tapdecay_warnings)
+# The collisional BSR kernel's restitution against eps at 1..8 nodes per particle (docs/bsr.md).
+add_executable(tapdecay_bsr_restitution bsr_restitution.cpp)
+target_link_libraries(tapdecay_bsr_restitution PRIVATE tapdecay_bsr tapdecay_warnings)

@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "tapdecay/bsr/collisional.hpp"
 #include "tapdecay/bsr/registry.hpp"
 #include "tapdecay/core/error.hpp"
 
@@ -103,10 +104,15 @@ std::deque<KernelEntry> builtin_kernels(std::index_sequence<I...>) {
   return {kernel_entry<std::variant_alternative_t<I, AnyKernel>>()...};
 }
 
-// The registry, the built-in kernels first (the first is the default), in AnyKernel's order.
+// The registry, the built-in kernels first (the first is the default), in AnyKernel's order, then
+// the collisional kernel (Lagrangian grid only, so not an AnyKernel: the Eulerian solvers visit
+// that list).
 std::deque<KernelEntry>& registry() {
-  static std::deque<KernelEntry> entries =
-      builtin_kernels(std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
+  static std::deque<KernelEntry> entries = [] {
+    auto e = builtin_kernels(std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
+    e.push_back(collisional_entry());
+    return e;
+  }();
   return entries;
 }
 

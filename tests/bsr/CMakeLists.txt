@@ -4,3 +4,4 @@ tapdecay_test(bsr_lagrangian_test SOURCES test_lagrangian.cpp LIBS tapdecay_bsr 
 tapdecay_test(bsr_eulerian_test SOURCES test_eulerian.cpp LIBS tapdecay_bsr LABEL physics)
 tapdecay_test(bsr_stress_test SOURCES test_bsr_stress.cpp LIBS tapdecay_bsr LABEL stress)
 tapdecay_test(bsr_guards_test SOURCES test_bsr_guards.cpp LIBS tapdecay_bsr LABEL physics)
+tapdecay_test(bsr_collisional_test SOURCES test_collisional.cpp LIBS tapdecay_bsr LABEL physics)

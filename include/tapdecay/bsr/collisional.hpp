@@ -1,0 +1,207 @@
+// The collisional kernel's Lagrangian discretisation (kernels/collisional.hpp, docs/bsr.md
+// "collisional"): n nodes per particle at the centres of n equal mass elements, node mass mu = m/n,
+// spacing h = d/n at rest. Neighbouring nodes of one particle are joined by the body's elastic bond
+// (a finite difference of d sigma/dz: stiffness E/h, rest length h, both signs); neighbouring nodes
+// of two particles carry the surface contact between them, overlap delta = h - (z_j - z_i), the
+// whole DEM force k delta + zeta max(-v_n, 0) (one pair per contact, so the force does not depend
+// on n); node 0 carries the base contact, delta_w = h/2 - (z_0 - z_b). Only neighbours interact:
+// the nodes stay ordered (a step that would make two cross, or node 0 pass the base, is refused as
+// a recoverable error), so the Jacobian's half-band is 3. With n = 1 the bonds vanish and this is
+// the DEM's chain with the one-sided dashpot.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <span>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "tapdecay/bsr/cvode.hpp"
+#include "tapdecay/bsr/kernels/collisional.hpp"
+#include "tapdecay/bsr/lagrangian.hpp"
+#include "tapdecay/bsr/models.hpp"
+#include "tapdecay/bsr/settings.hpp"
+#include "tapdecay/core/snapshot.hpp"
+
+namespace tapdecay::bsr {
+
+class CollisionalColumn {
+ public:
+  CollisionalColumn(Collisional kernel, std::size_t particles, std::size_t nodes_per_particle,
+                    double gravity)
+      : k_(std::move(kernel)),
+        per_(nodes_per_particle),
+        n_(particles * nodes_per_particle),
+        mu_(k_.parameters().mass / static_cast<double>(nodes_per_particle)),
+        h_(k_.parameters().diameter / static_cast<double>(nodes_per_particle)),
+        bond_(k_.body_modulus() / h_),
+        bond_damping_(k_.body_viscosity() / h_),
+        g_(gravity) {}
+
+  std::size_t nodes() const { return n_; }
+  std::size_t size() const { return 2 * n_; }
+  double node_mass() const { return mu_; }
+  double spacing() const { return h_; }
+  const Collisional& kernel() const { return k_; }
+  // Nodes i and i + 1 belong to one particle (a bond) or to two (a contact).
+  bool bonded(std::size_t i) const { return (i + 1) % per_ != 0; }
+  // The base's overlap with the lowest surface.
+  double wall_overlap(BaseMotion b, std::span<const double> y) const {
+    return 0.5 * h_ - (y[0] - b.position);
+  }
+
+  // 0, or 1 (recoverable) if two nodes crossed or node 0 passed the base.
+  int rhs(BaseMotion b, std::span<const double> y, std::span<double> yd) const {
+    if (!(y[0] > b.position)) return refuse("node 0 passed the base", 0, y[0], b.position);
+    for (std::size_t i = 0; i + 1 < n_; ++i)
+      if (!(y[2 * i + 2] > y[2 * i])) return refuse("crossed", i, y[2 * i], y[2 * i + 2]);
+    for (std::size_t i = 0; i < n_; ++i) yd[2 * i] = y[2 * i + 1], yd[2 * i + 1] = -g_;
+    const double inv_mu = 1.0 / mu_;
+    yd[1] += k_.wall_force(wall_overlap(b, y), y[1] - b.velocity) * inv_mu;
+    for (std::size_t i = 0; i + 1 < n_; ++i) {
+      const double f = link_force(i, y);  // on node i + 1, > 0 upwards
+      yd[2 * i + 1] -= f * inv_mu;
+      yd[2 * i + 3] += f * inv_mu;
+    }
+    return 0;
+  }
+  NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
+    NodeEnergies e;
+    for (std::size_t i = 0; i < n_; ++i) {
+      e.kinetic += 0.5 * mu_ * y[2 * i + 1] * y[2 * i + 1];
+      e.gravitational += mu_ * g_ * y[2 * i];
+    }
+    for (std::size_t i = 0; i + 1 < n_; ++i) {
+      const double delta = h_ - (y[2 * i + 2] - y[2 * i]);
+      e.interaction += bonded(i) ? 0.5 * bond_ * delta * delta : k_.contact_energy(delta);
+    }
+    e.wall = k_.wall_energy(wall_overlap(b, y));
+    return e;
+  }
+  // dE/dt of E = energies().total() (Eq. 17 summed): the contacts' dashpots (<= 0), the base's
+  // dashpot on node 0 and the moving base's spring work v_b k_w delta_w.
+  double power(BaseMotion b, std::span<const double> y) const {
+    const double dw = wall_overlap(b, y), w = y[1] - b.velocity;
+    return y[1] * k_.wall_viscous(dw, w) + b.velocity * k_.wall_conservative(dw) +
+           contact_dissipation(y) + body_dissipation(y);
+  }
+  // The kernel's own dissipation alone (<= 0): the contacts' dashpots, pairs only.
+  double contact_dissipation(std::span<const double> y) const {
+    double p = 0.0;
+    for (std::size_t i = 0; i + 1 < n_; ++i) {
+      if (bonded(i)) continue;
+      const double v_n = y[2 * i + 3] - y[2 * i + 1];
+      p += v_n * k_.contact_viscous(h_ - (y[2 * i + 2] - y[2 * i]), v_n);
+    }
+    return p;
+  }
+  // The bodies' internal (Kelvin-Voigt) dissipation (<= 0): -c_b v_n^2 per bond.
+  double body_dissipation(std::span<const double> y) const {
+    double p = 0.0;
+    for (std::size_t i = 0; i + 1 < n_; ++i) {
+      if (!bonded(i)) continue;
+      const double v_n = y[2 * i + 3] - y[2 * i + 1];
+      p -= bond_damping_ * v_n * v_n;
+    }
+    return p;
+  }
+  std::string last_failure() const { return failure_; }
+
+ private:
+  // The force between nodes i and i + 1 on i + 1 (> 0: pushes them apart).
+  double link_force(std::size_t i, std::span<const double> y) const {
+    const double delta = h_ - (y[2 * i + 2] - y[2 * i]);
+    const double v_n = y[2 * i + 3] - y[2 * i + 1];
+    if (bonded(i)) return bond_ * delta - bond_damping_ * v_n;
+    return k_.contact_force(delta, v_n);
+  }
+  int refuse(const char* what, std::size_t i, double a, double b) const {
+    std::ostringstream why;
+    why.precision(17);
+    if (what[0] == 'n')
+      why << what << " (z_0 = " << a << " m, z_b = " << b << " m)";
+    else
+      why << "nodes " << i << " and " << i + 1 << " " << what << " (z = " << a << ", " << b
+          << " m)";
+    failure_ = why.str();
+    return 1;
+  }
+
+  Collisional k_;
+  std::size_t per_, n_;
+  double mu_, h_, bond_, bond_damping_, g_;
+  mutable std::string failure_;
+};
+
+// The collisional column in the protocol's terms (models.hpp's LagrangianModel interface).
+class CollisionalModel {
+ public:
+  CollisionalModel(const Collisional& kernel, const BsrSettings& s)
+      : col_(kernel, static_cast<std::size_t>(s.n_particles),
+             static_cast<std::size_t>(s.nodes_per_particle), s.gravity) {}
+
+  const CollisionalColumn& column() const { return col_; }
+  std::size_t size() const { return col_.size(); }
+  // Nodes at the centres of their mass elements, every contact and bond at rest length: node i at
+  // (i + 1/2) h (one node per particle: the DEM's column of touching particles).
+  std::vector<double> initial_state() const {
+    std::vector<double> y(size(), 0.0);
+    for (std::size_t i = 0; i < col_.nodes(); ++i)
+      y[2 * i] = (static_cast<double>(i) + 0.5) * col_.spacing();
+    return y;
+  }
+  void configure(CvodeOptions& opt, std::span<const double>) const {
+    opt.upper_band = opt.lower_band = std::min<long>(3, static_cast<long>(size()) - 1);
+  }
+  int rhs(BaseMotion b, std::span<const double> y, std::span<double> yd) const {
+    return col_.rhs(b, y, yd);
+  }
+  std::string last_failure() const { return col_.last_failure(); }
+  NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
+    return col_.energies(b, y);
+  }
+  double z_cm(BaseMotion, std::span<const double> y) const { return mean(y, 0); }
+  double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
+  void save(core::Snapshot&) const {}
+  void restore(const core::Snapshot&) {}
+  void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
+  bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
+  double grid_position(BaseMotion) const { return 0.0; }
+  template <class BaseAt>
+  double frame_step_limit(double, double t_limit, std::span<const double>, const BaseAt&) const {
+    return t_limit;
+  }
+  bool on_base(BaseMotion b, std::span<const double> y) const {
+    return col_.wall_overlap(b, y) > 0.0;
+  }
+  double height(std::span<const double> y) const {
+    return y[2 * (col_.nodes() - 1)] - y[0] + col_.spacing();
+  }
+  double mass_lost(std::span<const double>) const { return 0.0; }
+  double power(BaseMotion b, std::span<const double> y) const { return col_.power(b, y); }
+  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
+  std::vector<double> velocity_profile(std::span<const double> y) const {
+    return every_other(y, 1);
+  }
+  void set_uniform_velocity(std::vector<double>& y, double v) const {
+    for (std::size_t i = 0; i < col_.nodes(); ++i) y[2 * i + 1] = v;
+  }
+  double cell_width() const { return 0.0; }
+  double grid_top() const { return 0.0; }
+
+ private:
+  double mean(std::span<const double> y, std::size_t offset) const {
+    double a = 0.0;
+    for (std::size_t i = 0; i < col_.nodes(); ++i) a += y[2 * i + offset];
+    return a / static_cast<double>(col_.nodes());
+  }
+  CollisionalColumn col_;
+};
+
+struct KernelEntry;
+// The registry entry (src/bsr/collisional.cpp; registered after the AnyKernel list).
+KernelEntry collisional_entry();
+
+}  // namespace tapdecay::bsr
