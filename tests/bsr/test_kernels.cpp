@@ -14,7 +14,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "tapdecay/bsr/collisional.hpp"
 #include "tapdecay/bsr/kernels.hpp"
+#include "tapdecay/bsr/registry.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/dem/column1d.hpp"
@@ -455,10 +457,15 @@ TEST(Kernels, LatticePressureTendsToTheLongWavePressure) {
 // The registry.
 
 TEST(Kernels, RegistryNamesAndCapabilities) {
-  const std::vector<std::string_view> expected = {"pure_bsr", "density_aware", "smooth"};
+  // collisional (Lagrangian grid only) is registered after the AnyKernel list, which it is not in.
+  const std::vector<std::string_view> expected = {"pure_bsr", "density_aware", "smooth",
+                                                  "collisional"};
   EXPECT_EQ(kernel_names(), expected);
   const Material mat = steel();
+  EXPECT_FALSE(kernel_summary("collisional").empty());
+  EXPECT_EQ(kernel_parameters("collisional", mat).size(), 8u);
   for (auto name : kernel_names()) {
+    if (name == Collisional::name) continue;
     const AnyKernel k = make_kernel(name, mat);
     EXPECT_EQ(kernel_name(k), name);
     EXPECT_FALSE(kernel_summary(name).empty());
@@ -483,8 +490,10 @@ TEST(Kernels, RegistryNamesAndCapabilities) {
   EXPECT_FALSE(c.needs_smoothed_density);
   EXPECT_TRUE(c.translation_invariant);
   EXPECT_TRUE(c.dissipative);
-  for (auto name : kernel_names())
+  for (auto name : kernel_names()) {
+    if (name == Collisional::name) continue;
     EXPECT_FALSE(capabilities(make_kernel(name, steel(1.0, 1.0))).dissipative) << name;
+  }
   // Defaults from the material.
   const NormalContact pc = NormalContact::from_restitution(0.5 * mat.mass, 0.9, 1e-5);
   const auto pd = std::get<DensityAware>(make_kernel("density_aware", mat)).parameters();
@@ -530,7 +539,7 @@ TEST(Kernels, RegistryOverridesAndErrors) {
     for (const auto& p : kernel_parameters(name, mat)) {
       // >= 0: flags such as compression_only default to 0.
       EXPECT_GE(p.default_value, 0.0) << name << "." << p.name;
-      EXPECT_NO_THROW(make_kernel(name, mat, {{std::string(p.name), p.default_value}}));
+      EXPECT_NO_THROW(find_kernel(name).validate(mat, {{std::string(p.name), p.default_value}}));
     }
   }
   EXPECT_EQ(wall_parameters(mat).size(), 4u);

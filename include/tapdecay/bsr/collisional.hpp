@@ -1,7 +1,8 @@
 // The collisional kernel's Lagrangian discretisation (kernels/collisional.hpp, docs/bsr.md
 // "collisional"): n nodes per particle at the centres of n equal mass elements, node mass mu = m/n,
-// spacing h = d/n at rest. Neighbouring nodes of one particle are joined by the body's elastic bond
-// (a finite difference of d sigma/dz: stiffness E/h, rest length h, both signs); neighbouring nodes
+// spacing h = d/n at rest. Neighbouring nodes of one particle are joined by the body's bond (a
+// finite difference of d sigma/dz: spring E/h with rest length h and dashpot eta/h, both signs,
+// eta the body's Kelvin-Voigt viscosity, which damps what impacts leave in its vibration); nodes
 // of two particles carry the surface contact between them, overlap delta = h - (z_j - z_i), the
 // whole DEM force k delta + zeta max(-v_n, 0) (one pair per contact, so the force does not depend
 // on n); node 0 carries the base contact, delta_w = h/2 - (z_0 - z_b). Only neighbours interact:

@@ -2,8 +2,9 @@
 //
 // The continuum is the column's material labelled by its mass coordinate M (in 1D the material
 // never reorders, so M = integral_0^z rho dz is a function of the state): the material of particle
-// p is M in [p m, (p + 1) m). Inside a particle it is an elastic body of modulus E (1D: a force),
-//   rho (u_t + u u_z) = -rho g + d sigma/dz,   sigma = E (rho_c/rho - 1)    (both signs: cohesion);
+// p is M in [p m, (p + 1) m). Inside a particle it is a Kelvin-Voigt body, modulus E (1D: a
+// force) and viscosity eta: rho (u_t + u u_z) = -rho g + d sigma/dz, sigma = E (rho_c/rho - 1)
+// + eta (strain rate), both signs (cohesion);
 // between particles p and p + 1 it touches through a surface contact at M = (p + 1) m, the DEM law
 // of Eq. 3-4 with a dashpot that acts only while the surfaces approach:
 //   f = k delta + zeta max(-v_n, 0)   for delta > 0, else 0,   E_c = k delta^2/2,
@@ -15,7 +16,8 @@
 //   beta = zeta/(2 sqrt(k m_r)),
 // inverted here for zeta from eps (pair: m_r = m/2; base: m_r = m). k and k_w are the DEM's (Eq.
 // 3). A rigid body gives e exactly; an elastic one, e to O(1/R^2) with R the ratio of the body's
-// lowest free-free frequency pi sqrt(E/(m d)) to the contact's sqrt(k/m_r) (the `rigidity`).
+// lowest free-free frequency pi sqrt(E/(m d)) to the pair contact's sqrt(2 k/m) (the `rigidity`);
+// eta gives that mode the damping ratio `body_damping`.
 #pragma once
 
 #include <array>
