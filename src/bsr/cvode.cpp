@@ -12,6 +12,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -119,6 +120,7 @@ struct Cvode::Impl {
   bool stop_time_pending = false;  // a stop time was set that CVODE has not reached (and cleared)
   double t_current = 0.0;
   long rhs_recoverable = 0;
+  long worst_component = -1;  // find_worst_component()
 
   // Diagnostics of the current call.
   std::string rhs_reason;
@@ -131,6 +133,7 @@ struct Cvode::Impl {
   sunindextype length() const { return static_cast<sunindextype>(n); }
 
   void begin_call() {
+    worst_component = -1;
     rhs_fatal = false;
     rhs_reason.clear();
     cvode_message.clear();
@@ -152,6 +155,7 @@ struct Cvode::Impl {
       msg << " (after a fatal right-hand side error, reported as CV_RHSFUNC_FAIL)";
     }
     if (!rhs_reason.empty()) msg << "; right-hand side: " << rhs_reason;
+    if (worst_component >= 0) msg << "; largest local error in component " << worst_component;
     throw SolverError(msg.str(), rhs_fatal ? CV_RHSFUNC_FAIL : flag);
   }
 
@@ -239,6 +243,23 @@ struct Cvode::Impl {
     }
   }
 
+  // After a failed CVode call: the component with the largest weighted local error estimate of
+  // the last attempted step (CVodeGetEstLocalErrors x CVodeGetErrWeights), -1 if CVODE has none.
+  void find_worst_component() {
+    worst_component = -1;
+    N_Vector ele = N_VClone(y.get()), w = N_VClone(y.get());
+    if (ele && w && CVodeGetEstLocalErrors(mem.get(), ele) == CV_SUCCESS &&
+        CVodeGetErrWeights(mem.get(), w) == CV_SUCCESS) {
+      double largest = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double e = std::abs(vec_data(ele)[i] * vec_data(w)[i]);
+        if (e > largest) largest = e, worst_component = static_cast<long>(i);
+      }
+    }
+    if (ele) N_VDestroy(ele);
+    if (w) N_VDestroy(w);
+  }
+
   // Makes sure a stop time set by an earlier step() cannot stop this advance() (SUNDIALS 6.4 has
   // no CVodeClearStopTime): moves it beyond any reachable time in the direction of t_out.
   void clear_stop_time(double t_out) {
@@ -255,6 +276,7 @@ struct Cvode::Impl {
     if (flag == CV_TSTOP_RETURN) stop_time_pending = false;  // CVODE clears it when reached
     if (flag < 0) {
       t_current = t_reached;
+      find_worst_component();
       fail("CVode", flag, FlagKind::cvode, true, t_reached);
     }
     t_current = t_reached;
@@ -438,6 +460,10 @@ double Cvode::step(double t_limit, std::span<double> y_out) {
   s.check(CVodeSetStopTime(s.mem.get(), t_limit), "CVodeSetStopTime");
   s.stop_time_pending = true;
   return s.run(t_limit, y_out, CV_ONE_STEP);
+}
+
+long Cvode::worst_component() const {
+  return impl().worst_component;
 }
 
 CvodeStats Cvode::stats() const {

@@ -140,6 +140,10 @@ class Cvode {
 
   CvodeStats stats() const;
 
+  // After advance()/step() threw: the state component with the largest weighted local error
+  // estimate of CVODE's last attempted step (also named in the message), -1 if none.
+  long worst_component() const;
+
   // For the rhs: records why it is about to fail; the reason goes into the SolverError message of
   // the current advance()/step() call. Cleared at the start of each call.
   void set_rhs_failure_reason(std::string why);

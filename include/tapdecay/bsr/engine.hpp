@@ -76,7 +76,7 @@ class BsrEngine {
     try {
       relax_t_ = cv_->advance(std::min(s_.relax_time, relax_t_ + chunk), y_);
     } catch (const SolverError& e) {
-      throw failure("relaxation", e);
+      throw failure("relaxation", e, cv_->worst_component());
     }
     if (const double lost = model_.mass_lost(y_); std::abs(lost) > 1e-12)
       throw SimulationError(mass_lost_message("relaxation", relax_t_, lost, model_.grid_top()));
@@ -130,7 +130,8 @@ class BsrEngine {
     try {
       t_ = cv_->step(model_.frame_step_limit(t_, limit, y_, base), y_);
     } catch (const SolverError& e) {
-      throw failure(t_ <= tap_->end_time() ? "tap" : "decay after the tap", e);
+      throw failure(t_ <= tap_->end_time() ? "tap" : "decay after the tap", e,
+                    cv_->worst_component());
     }
     evaluate();
     if (guard_.stopped()) [[unlikely]]
@@ -238,8 +239,19 @@ class BsrEngine {
   }
 
  private:
-  static SolverError failure(const std::string& phase, const SolverError& e) {
-    return SolverError("bsr " + phase + ": " + e.what(), e.flag());
+  // The phase, CVODE's message (flag, time, the right-hand side's reason) and the node or cell
+  // whose local error was largest (the state is interleaved: component 2 k, 2 k + 1 are node or
+  // cell k's position and velocity, or density and momentum).
+  SolverError failure(const std::string& phase, const SolverError& e, long component) const {
+    std::string where;
+    if (component >= 0) {
+      const bool cells = model_.cell_width() > 0.0;
+      where = std::string(" (") + (cells ? "cell " : "node ") + std::to_string(component / 2) +
+              (component % 2 ? (cells ? ", momentum" : ", velocity")
+                             : (cells ? ", density" : ", position")) +
+              ")";
+    }
+    return SolverError("bsr " + phase + ": " + e.what() + where, e.flag());
   }
   static std::vector<double> energies_vector(const NodeEnergies& e) {
     return {e.kinetic, e.gravitational, e.interaction, e.wall};
