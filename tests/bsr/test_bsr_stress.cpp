@@ -23,8 +23,10 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "tapdecay/bsr/collisional.hpp"
 #include "tapdecay/bsr/cvode.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/lagrangian.hpp"
@@ -77,6 +79,12 @@ std::string describe(const Case& c) {
 // The total node mass the solver integrates with, built as run_bsr builds its column.
 double solver_total_mass(const Case& c) {
   const Material m = steel(c.eps, c.tc);
+  if (c.kernel == "collisional") {
+    const CollisionalColumn col(Collisional(Collisional::Parameters::from_material(m)),
+                                static_cast<std::size_t>(c.n), static_cast<std::size_t>(c.nodes),
+                                9.81);
+    return col.node_mass() * static_cast<double>(col.nodes());
+  }
   const AnyKernel k = make_kernel(c.kernel, m, c.overrides);
   return std::visit(
       [&](const auto& kernel) {
@@ -275,6 +283,39 @@ TEST(BsrStress, LongRun) {
   run_and_check(d);
 }
 
+// The collisional kernel (docs/bsr.md, "collisional") at the edges, at 1 and 2 nodes per particle:
+// eps -> 0 (0.05, an overdamped one-sided dashpot), to rest at the height N d; eps -> 1 (0.999:
+// tau_r ~ 1/(1 - eps), so 1 s of it, the tap and the first landings); at 1 node stiff contacts
+// (t_c = 1e-6 s, 11 s of wall time) and a tall column (N = 12, A = d/2), to rest. Left out for
+// their cost: t_c = 1e-6 s at 2 nodes (to rest, tau_r = 1.1718 s, but 3.0e6 steps, 188 s), N = 20
+// (63 s), eps = 0.05 at 4 nodes per particle (no result for 0.3 s of a 5-particle column in 60 s).
+TEST(BsrStress, CollisionalKernelAtTheEdges) {
+  std::vector<std::pair<Case, bool>> cases;  // the case, whether it must come to rest
+  for (int nodes : {1, 2}) {
+    Case c;
+    c.kernel = "collisional";
+    c.nodes = nodes;
+    c.n = 5;
+    c.sample_interval = 1e-3;
+    Case stiff = c, plastic = c, elastic = c, tall = c;
+    stiff.tc = 1e-6;
+    plastic.eps = 0.05;
+    elastic.eps = 0.999;
+    elastic.max_time = 1.0;
+    tall.n = 12;
+    tall.a_over_d = 0.5;
+    cases.insert(cases.end(), {{plastic, true}, {elastic, false}});
+    if (nodes == 1) cases.insert(cases.end(), {{stiff, true}, {tall, true}});
+  }
+  for (const auto& [k, rest] : cases) {
+    const Outcome o = run_and_check(k, rest);
+    EXPECT_NEAR(o.r.relaxed_height / (k.n * kD), 1.0, 1e-3) << describe(k);
+    if (!rest) {
+      EXPECT_DOUBLE_EQ(o.r.final_time, k.max_time) << describe(k);
+    }
+  }
+}
+
 // Regression: density_aware at 4 and 8 nodes per particle used to start with its lowest nodes
 // inside the base's reach (d/2) while the column's ends are pressureless: two nodes crossed within
 // microseconds of the relaxation and CVODE gave up. Starting at the equilibrium spacing above the
@@ -336,6 +377,7 @@ TEST(BsrStress, ARunThatCannotProceedSaysWhyAndWhere) {
     EXPECT_NE(msg.find("CV_TOO_MUCH_WORK"), std::string::npos) << msg;
     EXPECT_NE(msg.find("relaxation"), std::string::npos) << msg;
     EXPECT_NE(msg.find("at t = "), std::string::npos) << msg;
+    EXPECT_NE(msg.find("(node "), std::string::npos) << msg;  // the largest local error
   }
 }
 
