@@ -341,8 +341,10 @@ TEST_F(ImportMercury, AnEngineRunComesBackWithItsSeriesRestTimeAndFields) {
             0);
   const Result cg = run("cg '" + out.string() + "' -o '" + (dir_ / "b.cg.h5").string() + "'");
   ASSERT_EQ(cg.code, 0) << cg.err;
-  if (std::system("/usr/bin/python3 -c 'import h5py, numpy' 2>/dev/null") != 0)
-    GTEST_SKIP() << "/usr/bin/python3 with h5py and numpy is needed for the tdio check";
+  // postprocess/ needs Debian's /usr/bin/python3 with h5py and numpy (scripts/install-deps.sh
+  // installs them): their absence is a broken set-up, not a reason to skip the tdio check.
+  ASSERT_EQ(std::system("/usr/bin/python3 -c 'import h5py, numpy' 2>/dev/null"), 0)
+      << "/usr/bin/python3 with h5py and numpy is needed (scripts/install-deps.sh)";
   const std::string py =
       "import sys, h5py, numpy as np; sys.path.insert(0, '" + std::string(TAPDECAY_POSTPROCESS) +
       "'); import tdio\n"
