@@ -36,5 +36,15 @@ add_test(NAME lammps.roundtrip_single_ball
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lammps_roundtrip.sh $<TARGET_FILE:tapdecay> lmp)
 set_tests_properties(lammps.roundtrip_single_ball PROPERTIES LABELS peers SKIP_RETURN_CODE 77
   TIMEOUT 300)
+# The frictional box3d bench beside LAMMPS at a tiny size: the bed's mean state agrees within
+# chaos (bench/box3d_vs_lammps.py --check; needs `lmp`, skipped without it).
+if(TARGET tapdecay_box3d_throughput)
+  add_test(NAME lammps.box3d_bench_friction
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/box3d_vs_lammps.py --check --n 200 --width 5
+      --settle-steps 100000 --settled-steps 500 --tapped-steps 16668 --threads 1 --friction 0,0.5
+      --bench $<TARGET_FILE:tapdecay_box3d_throughput> --results ${CMAKE_CURRENT_BINARY_DIR}/box3d_bench_friction)
+  set_tests_properties(lammps.box3d_bench_friction PROPERTIES LABELS peers SKIP_RETURN_CODE 77
+    TIMEOUT 300)
+endif()
 # `tapdecay import lammps` on LAMMPS-format files written by the test (docs/lammps.md).
 tapdecay_test(app_import_lammps_test SOURCES test_import_lammps.cpp LIBS tapdecay_app LABEL unit TIMEOUT 120)
