@@ -6,7 +6,7 @@ frictionless and with friction, and the agreement of the bed's mean state betwee
         [--settled-steps 2000] [--tapped-steps 16668] [--threads 1,2] [--friction 0,0.5,1]
         [--repeat 3] [--perturb 1e-8] [--load BED.data] [--lmp lmp]
         [--bench build/bench/tapdecay_box3d_throughput] [--results bench/results]
-        [--name box3d_lammps] [--check]
+        [--name box3d_lammps] [--check] [--report RESULTS.json]
 
 1. tapdecay_box3d_throughput deposits and settles the bed (periodic L x L, t_c = 1e-4,
    dt = t_c/50, eps = 0.9, settled frictionless) and writes it as a LAMMPS data file (or reads
@@ -153,7 +153,14 @@ def main():
     ap.add_argument("--results", default=os.path.join(ROOT, "bench/results"))
     ap.add_argument("--name", default="box3d_lammps", help="basename of the results files")
     ap.add_argument("--check", action="store_true", help="exit 1 if the codes disagree, 77 without LAMMPS")
+    ap.add_argument("--report", metavar="JSON", help="only write the .md beside a results file written before")
     a = ap.parse_args()
+    if a.report:
+        with open(a.report) as f:
+            out = json.load(f)
+        with open(os.path.splitext(a.report)[0] + ".md", "w") as f:
+            write_md(f, out)
+        return
     if shutil.which(a.lmp) is None:
         print(f"{a.lmp}: LAMMPS not found", file=sys.stderr)
         sys.exit(77 if a.check else 2)
@@ -177,6 +184,9 @@ def main():
     consts = {"kn": kn, "zn": zn, "kw": kw, "zw": zw, "kt": kt, "ktw": ktw, "dt": dt, "d": 0.005,
               "freq": 30.0, "amp": 0.5 * 2 * 0.005}
 
+    # The chaos runs first, so that the results written after every repeat are complete.
+    chaos = {mu: run_ours(a, data, mu, a.threads.split(",")[0], os.path.join(tmp, "chaos.json"),
+                          ["--perturb", repr(a.perturb)])["runs"][0] for mu in frictions}
     ours = {mu: [] for mu in frictions}
     lammps = {mu: [] for mu in frictions}
     for r in range(a.repeat):
@@ -185,9 +195,13 @@ def main():
                      lambda: lammps[mu].append(run_lammps(a, data, mu, consts))]
             for s in (steps if r % 2 == 0 else steps[::-1]):
                 s()
-    chaos = {mu: run_ours(a, data, mu, a.threads.split(",")[0], os.path.join(tmp, "chaos.json"),
-                          ["--perturb", repr(a.perturb)])["runs"][0] for mu in frictions}
+        all_ok = report(a, frictions, ours, lammps, chaos, dt, load_before, r + 1)
+    if a.check and not all_ok:
+        sys.exit(1)
 
+
+def report(a, frictions, ours, lammps, chaos, dt, load_before, done):
+    """The best rates, the agreement, and the results files after `done` repeats."""
     results, all_ok = [], True
     for mu in frictions:
         thread_counts = [r["threads"] for r in ours[mu][0]["runs"]]
@@ -227,35 +241,39 @@ def main():
     out = {"machine": {"cpu": cpu_name(), "cores": os.cpu_count(), "load_before": load_before,
                        "load_after": os.getloadavg()},
            "command": " ".join(sys.argv), "bench": os.path.abspath(a.bench), "n": a.n, "width_over_d": a.width,
-           "dt": dt, "settled_steps": a.settled_steps, "tapped_steps": a.tapped_steps, "repeat": a.repeat,
+           "dt": dt, "settled_steps": a.settled_steps, "tapped_steps": a.tapped_steps, "repeat": done,
            "perturb_over_d": a.perturb, "chaos_factor": CHAOS_FACTOR, "results": results, "agree": all_ok}
     os.makedirs(a.results, exist_ok=True)
     with open(os.path.join(a.results, a.name + ".json"), "w") as f:
         json.dump(out, f, indent=1)
     with open(os.path.join(a.results, a.name + ".md"), "w") as f:
-        write_md(f, a, out)
-    if a.check and not all_ok:
-        sys.exit(1)
+        write_md(f, out)
+    return all_ok
 
 
-def write_md(f, a, out):
+def write_md(f, out):
     mc = out["machine"]
     f.write(f"# box3d throughput beside LAMMPS\n\nMachine: {mc['cpu']}, {mc['cores']} cores, load average "
             f"{mc['load_before'][0]:.2f} before, {mc['load_after'][0]:.2f} after (shared with other work). "
-            f"Bed: {a.n} spheres, periodic {a.width:g} d x {a.width:g} d, dt = {out['dt']:.3g} s, settled "
-            f"frictionless; {a.settled_steps} settled steps, {a.tapped_steps} steps from the start of the tap; "
-            f"mu at the particles and the base. Each rate: the best of {a.repeat} run(s), the codes alternated. "
+            f"Bed: {out['n']} spheres, periodic {out['width_over_d']:g} d x {out['width_over_d']:g} d, "
+            f"dt = {out['dt']:.3g} s, settled frictionless, started at rest; {out['settled_steps']} settled steps, "
+            f"{out['tapped_steps']} steps from the start of the tap; mu at the particles and the base. Each rate: "
+            f"the best of {out['repeat']} run(s), the codes alternated. Efficiency: the speed-up over one thread "
+            "per thread, from the wall rates and from the rates per CPU-second (the second excludes the time "
+            "other processes held the cores, and a waiting thread's idle time). "
             f"Bench binary: `{out['bench']}`.\n\n"
             "| mu | code | threads | settled (particle-steps/s, wall) | tapped | all | ratio to LAMMPS | "
-            "per CPU-second | ratio | efficiency |\n|---|---|---|---|---|---|---|---|---|---|\n")
+            "per CPU-second | ratio | efficiency (wall) | efficiency (CPU) |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n")
     for e in out["results"]:
         lb = e["lammps_best"]
         f.write(f"| {e['friction']:g} | LAMMPS {e['lammps_version']} | 1 | {lb['rate_settled']:.3e} | "
-                f"{lb['rate_tapped']:.3e} | {lb['rate']:.3e} | 1 | {lb['rate_per_cpu_s']:.3e} | 1 | |\n")
+                f"{lb['rate_tapped']:.3e} | {lb['rate']:.3e} | 1 | {lb['rate_per_cpu_s']:.3e} | 1 | | |\n")
         one = None
         for th, r in e["tapdecay_best"].items():
             one = one or r
-            eff = f"{100 * r['rate'] / one['rate'] / int(th):.0f} %" if r is not one else ""
+            eff = (f"{100 * r['rate'] / one['rate'] / int(th):.0f} % | "
+                   f"{100 * r['rate_per_cpu_s'] / one['rate_per_cpu_s']:.0f} %") if r is not one else " | "
             f.write(f"| {e['friction']:g} | tapdecay | {th} | {r['rate_settled']:.3e} | {r['rate_tapped']:.3e} | "
                     f"{r['rate']:.3e} | {r['rate'] / lb['rate']:.2f} | {r['rate_per_cpu_s']:.3e} | "
                     f"{r['rate_per_cpu_s'] / lb['rate_per_cpu_s']:.2f} | {eff} |\n")
