@@ -300,12 +300,13 @@ int main(int argc, char** argv) {
     if (r == 0) base_rate = rate;
     const MeanState& m = t.after_tapped;
     std::printf(
-        "threads %d, mu %g: settled %.3e particle-steps/s (%d contacts), tapped %.3e, all %.3e "
+        "threads %d: settled %.3e particle-steps/s (%d contacts), tapped %.3e, all %.3e "
         "(%.3e per thread; speed-up %.2f, efficiency %.0f %%), %.3e per CPU-second, %lld list "
-        "builds; mean z %.17g m, mean v_z %.17g m/s, kinetic %.17g J, rotational %.17g J\n",
-        th, friction, rate_s, t.contacts, rate_t, rate, rate / th, rate / base_rate,
+        "builds; mean z %.17g m, mean v_z %.17g m/s; mu %g: kinetic %.17g J, rotational %.17g "
+        "J\n",
+        th, rate_s, t.contacts, rate_t, rate, rate / th, rate / base_rate,
         100.0 * rate / base_rate / th * thread_counts.front(), rate_cpu, t.builds, m.mean_z,
-        m.mean_vz, m.ke, m.erot);
+        m.mean_vz, friction, m.ke, m.erot);
     json << (r ? ", " : "") << "{\"threads\": " << th << ", \"wall_settled_s\": " << t.ws
          << ", \"wall_tapped_s\": " << t.wt << ", \"rate\": " << rate
          << ", \"rate_settled\": " << rate_s << ", \"rate_tapped\": " << rate_t
