@@ -22,6 +22,8 @@ import importlib.util
 import io
 import math
 import os
+import re
+import subprocess
 import sys
 
 import numpy as np
@@ -139,8 +141,6 @@ def main():
         Run.n = len(atoms)
         with contextlib.redirect_stdout(io.StringIO()):
             if consts is None:  # the constants as the bench prints them
-                import re
-                import subprocess
                 p = subprocess.run([a.bench, "--n", str(Run.n), "--width", "5", "--load", data,
                                     "--threads", "none", "--data", os.path.join(a.tmp, "c.data")],
                                    capture_output=True, text=True)
