@@ -12,3 +12,6 @@ target_link_libraries(tapdecay_box3d_throughput PRIVATE tapdecay_app tapdecay_wa
 # The collisional BSR kernel's restitution against eps at 1..8 nodes per particle (docs/bsr.md).
 add_executable(tapdecay_bsr_restitution bsr_restitution.cpp)
 target_link_libraries(tapdecay_bsr_restitution PRIVATE tapdecay_bsr tapdecay_warnings)
+# The 2D/3D continuum kernel sum: FFT against the direct sums (docs/bsr.md).
+add_executable(tapdecay_bsr_kernel_sum bsr_kernel_sum.cpp)
+target_link_libraries(tapdecay_bsr_kernel_sum PRIVATE tapdecay_bsr tapdecay_warnings)

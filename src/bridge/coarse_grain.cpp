@@ -10,6 +10,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "tapdecay/bsr/grid/convolution.hpp"
 #include "tapdecay/core/error.hpp"
 
 namespace tapdecay::bridge {
@@ -452,10 +453,9 @@ double fft_error_bound(const Kernel& k, const UniformGrid& g) {
 
 namespace {
 
-std::mutex& fftw_planner_mutex() {
-  static std::mutex m;  // FFTW's planner is not thread-safe; sweeps run engines in threads
-  return m;
-}
+// FFTW's planner is not thread-safe and sweeps run engines in threads: one mutex for the whole
+// program, shared with the continuum's kernel sums.
+using bsr::grid::fftw_planner_mutex;
 
 // The zero-padded box of the FFT path: P = K + 1 nodes per side, K = ceil(c/h), so that outputs
 // never see the circular wrap, and a source whose cloud-in-cell nodes fall outside the padded box

@@ -5,3 +5,5 @@ tapdecay_test(bsr_eulerian_test SOURCES test_eulerian.cpp LIBS tapdecay_bsr LABE
 tapdecay_test(bsr_stress_test SOURCES test_bsr_stress.cpp LIBS tapdecay_bsr LABEL stress)
 tapdecay_test(bsr_guards_test SOURCES test_bsr_guards.cpp LIBS tapdecay_bsr LABEL physics)
 tapdecay_test(bsr_collisional_test SOURCES test_collisional.cpp LIBS tapdecay_bsr LABEL physics)
+tapdecay_test(bsr_kernel_sum_test SOURCES test_kernel_sum.cpp LIBS tapdecay_bsr LABEL unit)
+tapdecay_test(bsr_kernel_sum_density_test SOURCES test_kernel_sum_density.cpp LIBS tapdecay_bsr LABEL unit)
