@@ -185,8 +185,7 @@ void density_sweep(std::size_t max_n) {
   p.close_packing_density = 0.8 * mat.mass / (kD * kD * kD);
   p.modulus = c.stiffness / kD;
   p.viscosity = c.damping / kD;
-  std::printf(
-      "\n# forces of density_aware (3D), d/4 cells: 11 forward, 15 inverse FFTs\n");
+  std::printf("\n# forces of density_aware (3D), d/4 cells: 11 forward, 15 inverse FFTs\n");
   std::printf("%6s %4s %8s %11s %11s %10s %9s\n", "n", "K", "cells", "fft_est_s", "direct_s",
               "direct/fft", "rel_diff");
   for (std::size_t n : {8, 16, 32, 64}) {

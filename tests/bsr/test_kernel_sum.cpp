@@ -385,7 +385,8 @@ TEST(KernelSum, GridsTheKernelCannotUseAreRefused) {
 TEST(KernelSum, FftSizesHaveOnlySmallPrimeFactors) {
   EXPECT_EQ(fft_size(1), 1);
   EXPECT_EQ(fft_size(11), 12);
-  EXPECT_EQ(fft_size(13), 14);
+  EXPECT_EQ(fft_size(13), 15);
+  EXPECT_EQ(fft_size(70), 72);
   EXPECT_EQ(fft_size(17), 18);
   EXPECT_EQ(fft_size(71), 72);
   EXPECT_EQ(fft_size(121), 125);

@@ -21,7 +21,7 @@ std::mutex& fftw_planner_mutex() {
 long fft_size(long n) {
   for (long m = std::max(n, 1L);; ++m) {
     long r = m;
-    for (long p : {2L, 3L, 5L, 7L})
+    for (long p : {2L, 3L, 5L})
       while (r % p == 0) r /= p;
     if (r == 1) return m;
   }

@@ -12,8 +12,9 @@
 //                      periodic sum);
 //   vacuum and mirror: the output window [lo, hi) extended by K_a on both sides, where mirror
 //                      images or zeros (vacuum) are written, then zero-padded to a length
-//                      L >= hi - lo + 2 K_a with prime factors 2, 3, 5, 7 only, so that no output
-//                      sees the circular wrap.
+//                      L >= hi - lo + 2 K_a with prime factors 2, 3, 5 only (a factor 7 made
+//                      the transforms 25 % slower, docs/bsr.md), so that no output sees the
+//                      circular wrap.
 // Each source is transformed once, each output is one inverse transform of the sum of its terms'
 // products (the kernel spectra are computed once per box). Plans and spectra are made once per box
 // size and reused; the planner calls are serialised by fftw_planner_mutex() (FFTW's planner is not
@@ -114,7 +115,8 @@ class GridConvolution {
   std::unique_ptr<Impl> impl_;
 };
 
-// The smallest m >= n whose prime factors are 2, 3, 5 and 7 (FFTW's fast sizes).
+// The smallest m >= n whose prime factors are 2, 3 and 5 (FFTW's fastest sizes; measured: 64 x 64
+// x 72 in 20 ms against 64 x 64 x 70 in 27 ms, docs/bsr.md).
 long fft_size(long n);
 
 }  // namespace tapdecay::bsr::grid

@@ -133,6 +133,10 @@ void pointwise_pair_sum(const CellGrid& g, double radius, const Theta& theta,
 // The pair-kernel sum by convolutions (the header), with the plans and spectra of its grid kept.
 template <PairKernel K>
 class PairKernelSum {
+  // A convolution needs Theta to depend on x, z only through x - z (kernel.hpp's flag); other
+  // kernels go through pointwise_pair_sum.
+  static_assert(K::translation_invariant, "PairKernelSum needs a translation-invariant kernel");
+
  public:
   PairKernelSum(K kernel, const CellGrid& grid, PlanRigour rigour = PlanRigour::estimate)
       : radial_(std::move(kernel)),
