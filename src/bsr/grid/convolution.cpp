@@ -322,7 +322,7 @@ void GridConvolution::Impl::apply_fft(std::span<const SourceField> sources,
   }
   const double scale = 1.0 / static_cast<double>(b.total);  // FFTW's transforms are unscaled
   for (std::size_t o = 0; o < outputs.size(); ++o) {
-    std::fill(&b.acc[0][0], &b.acc[0][0] + 2 * b.ctotal, 0.0);
+    for (std::size_t i = 0; i < b.ctotal; ++i) b.acc[i][0] = b.acc[i][1] = 0.0;
     for (const Term& t : outputs[o]) {
       const fftw_complex* k = b.kernel_spectra[t.kernel];
       const fftw_complex* s = b.source_spectra[t.source];
