@@ -14,6 +14,7 @@
 #include "tapdecay/bsr/cvode.hpp"
 #include "tapdecay/bsr/kernels.hpp"
 #include "tapdecay/bsr/registry.hpp"
+#include "tapdecay/bsr/restitution.hpp"
 #include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
@@ -63,51 +64,15 @@ TEST(Collisional, ClosedFormRestitutionMatchesTheIntegratedContact) {
   EXPECT_NEAR(kernel(0.9).wall_restitution(), 0.9, 1e-13);
 }
 
-struct Collision {
-  double restitution = 0.0;
-  bool ordered = true;
-};
-
 // Two bodies of `per` nodes meeting at 1 m/s (pair) or one body on the fixed base (wall), no
-// gravity, until the contact opened again; the centre-of-mass velocities after over before.
-Collision collide(const Collisional& k, std::size_t per, bool pair) {
-  const std::size_t bodies = pair ? 2 : 1;
-  const CollisionalColumn col(k, bodies, per, 0.0);
-  const BaseMotion base{pair ? -1.0 : 0.0, 0.0, 0.0, 0.0};
-  std::vector<double> y(col.size());
-  const double h = col.spacing(), gap = 1e-3 * h;
-  for (std::size_t i = 0; i < col.nodes(); ++i) {
-    const bool upper = i >= per || !pair;
-    y[2 * i] = (static_cast<double>(i) + 0.5) * h + (upper ? gap : 0.0);
-    y[2 * i + 1] = pair ? (upper ? -0.5 : 0.5) : -1.0;
-  }
-  CvodeOptions opt;
-  opt.rtol = 1e-10, opt.atol = 1e-15, opt.max_steps = 1'000'000;
-  opt.upper_band = opt.lower_band = std::min<long>(3, static_cast<long>(y.size()) - 1);
-  Cvode cv(
-      y.size(),
-      [&](double, std::span<const double> yy, std::span<double> yd) {
-        return col.rhs(base, yy, yd);
-      },
-      opt);
-  cv.initialize(0.0, y);
-  auto overlap = [&] {
-    return pair ? h - (y[2 * per] - y[2 * per - 2]) : col.wall_overlap(base, y);
-  };
-  Collision out;
-  bool touched = false;
-  for (double t = 0.0; t < 1e-3;) {
-    t = cv.step(1e-3, y);
-    for (std::size_t i = 0; i + 1 < col.nodes(); ++i) out.ordered &= y[2 * i + 2] > y[2 * i];
-    touched |= overlap() > 0.0;
-    if (touched && overlap() < 0.0) break;
-  }
-  EXPECT_TRUE(touched);
-  std::vector<double> v(bodies, 0.0);
-  for (std::size_t i = 0; i < col.nodes(); ++i)
-    v[i / per] += y[2 * i + 1] / static_cast<double>(per);
-  out.restitution = pair ? v[1] - v[0] : v[0];
-  return out;
+// gravity, until the contact opened again (bsr/restitution.hpp, the bench's loop).
+MeasuredCollision collide(const Collisional& k, std::size_t per, bool pair) {
+  CollisionSetup c;
+  c.t_end = 1e-3;
+  c.max_steps = 1'000'000;
+  const MeasuredCollision m = measure_collision(k, per, pair, c);
+  EXPECT_TRUE(m.touched);
+  return m;
 }
 
 // The criterion of docs/bsr.md: within 2 % of eps at 1, 2, 4, 8 nodes per particle (measured
@@ -116,7 +81,7 @@ TEST(Collisional, RestitutionIsEpsAtEveryResolution) {
   for (double eps : {0.5, 0.9, 0.98})
     for (std::size_t per : {1, 2, 4, 8})
       for (bool pair : {true, false}) {
-        const Collision c = collide(kernel(eps), per, pair);
+        const MeasuredCollision c = collide(kernel(eps), per, pair);
         SCOPED_TRACE(std::string(pair ? "pair" : "base") + " eps = " + std::to_string(eps) +
                      " nodes = " + std::to_string(per));
         EXPECT_TRUE(c.ordered);
@@ -129,7 +94,7 @@ TEST(Collisional, RestitutionIsEpsAtEveryResolution) {
 TEST(Collisional, TheBodysRigidityIsWhatMakesTheRestitutionEps) {
   auto p = Collisional::Parameters::from_material(steel(0.5));
   p.rigidity = 3.0;
-  const Collision soft = collide(Collisional(p), 8, true);
+  const MeasuredCollision soft = collide(Collisional(p), 8, true);
   EXPECT_GT(std::abs(soft.restitution / 0.5 - 1.0), 0.02) << soft.restitution;
 }
 

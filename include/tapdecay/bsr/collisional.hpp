@@ -55,9 +55,9 @@ class CollisionalColumn {
 
   // 0, or 1 (recoverable) if two nodes crossed or node 0 passed the base.
   int rhs(BaseMotion b, std::span<const double> y, std::span<double> yd) const {
-    if (!(y[0] > b.position)) return refuse("node 0 passed the base", 0, y[0], b.position);
+    if (!(y[0] > b.position)) return refuse_below_base(y[0], b.position);
     for (std::size_t i = 0; i + 1 < n_; ++i)
-      if (!(y[2 * i + 2] > y[2 * i])) return refuse("crossed", i, y[2 * i], y[2 * i + 2]);
+      if (!(y[2 * i + 2] > y[2 * i])) return refuse_crossing(i, y[2 * i], y[2 * i + 2]);
     for (std::size_t i = 0; i < n_; ++i) yd[2 * i] = y[2 * i + 1], yd[2 * i + 1] = -g_;
     const double inv_mu = 1.0 / mu_;
     yd[1] += k_.wall_force(wall_overlap(b, y), y[1] - b.velocity) * inv_mu;
@@ -118,14 +118,19 @@ class CollisionalColumn {
     if (bonded(i)) return bond_ * delta - bond_damping_ * v_n;
     return k_.contact_force(delta, v_n);
   }
-  int refuse(const char* what, std::size_t i, double a, double b) const {
+  // The two states the right-hand side refuses (recoverable: CVODE retries a shorter step), with
+  // the reason kept for CVODE's message.
+  int refuse_below_base(double z0, double zb) const {
     std::ostringstream why;
     why.precision(17);
-    if (what[0] == 'n')
-      why << what << " (z_0 = " << a << " m, z_b = " << b << " m)";
-    else
-      why << "nodes " << i << " and " << i + 1 << " " << what << " (z = " << a << ", " << b
-          << " m)";
+    why << "node 0 passed the base (z_0 = " << z0 << " m, z_b = " << zb << " m)";
+    failure_ = why.str();
+    return 1;
+  }
+  int refuse_crossing(std::size_t i, double a, double b) const {
+    std::ostringstream why;
+    why.precision(17);
+    why << "nodes " << i << " and " << i + 1 << " crossed (z = " << a << ", " << b << " m)";
     failure_ = why.str();
     return 1;
   }
@@ -136,11 +141,13 @@ class CollisionalColumn {
   mutable std::string failure_;
 };
 
-// The collisional column in the protocol's terms (models.hpp's LagrangianModel interface).
-class CollisionalModel {
+// The collisional column in the protocol's terms (models.hpp's LagrangianModel interface; the
+// lab-frame members from LabFrameNodes).
+class CollisionalModel : public LabFrameNodes {
  public:
   CollisionalModel(const Collisional& kernel, const BsrSettings& s)
-      : col_(kernel, static_cast<std::size_t>(s.n_particles),
+      : LabFrameNodes(static_cast<std::size_t>(s.n_particles * s.nodes_per_particle)),
+        col_(kernel, static_cast<std::size_t>(s.n_particles),
              static_cast<std::size_t>(s.nodes_per_particle), s.gravity) {}
 
   const CollisionalColumn& column() const { return col_; }
@@ -163,41 +170,15 @@ class CollisionalModel {
   NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
     return col_.energies(b, y);
   }
-  double z_cm(BaseMotion, std::span<const double> y) const { return mean(y, 0); }
-  double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
-  void save(core::Snapshot&) const {}
-  void restore(const core::Snapshot&) {}
-  void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
-  bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
-  double grid_position(BaseMotion) const { return 0.0; }
-  template <class BaseAt>
-  double frame_step_limit(double, double t_limit, std::span<const double>, const BaseAt&) const {
-    return t_limit;
-  }
   bool on_base(BaseMotion b, std::span<const double> y) const {
     return col_.wall_overlap(b, y) > 0.0;
   }
   double height(std::span<const double> y) const {
     return y[2 * (col_.nodes() - 1)] - y[0] + col_.spacing();
   }
-  double mass_lost(std::span<const double>) const { return 0.0; }
   double power(BaseMotion b, std::span<const double> y) const { return col_.power(b, y); }
-  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
-  std::vector<double> velocity_profile(std::span<const double> y) const {
-    return every_other(y, 1);
-  }
-  void set_uniform_velocity(std::vector<double>& y, double v) const {
-    for (std::size_t i = 0; i < col_.nodes(); ++i) y[2 * i + 1] = v;
-  }
-  double cell_width() const { return 0.0; }
-  double grid_top() const { return 0.0; }
 
  private:
-  double mean(std::span<const double> y, std::size_t offset) const {
-    double a = 0.0;
-    for (std::size_t i = 0; i < col_.nodes(); ++i) a += y[2 * i + offset];
-    return a / static_cast<double>(col_.nodes());
-  }
   CollisionalColumn col_;
 };
 

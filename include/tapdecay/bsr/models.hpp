@@ -53,18 +53,60 @@ inline std::vector<double> every_other(std::span<const double> y, std::size_t of
   return v;
 }
 
+// What every grid whose nodes are material points in the lab frame shares (LagrangianModel, the
+// collisional column's CollisionalModel): the centre of mass of n equal nodes, no frame of its own
+// (nothing to change at the base's velocity jumps, to follow in flight or to checkpoint), mass
+// conserved by construction (crossing nodes are refused by the right-hand side), and the node
+// positions and velocities as the profiles.
+class LabFrameNodes {
+ public:
+  explicit LabFrameNodes(std::size_t nodes) : n_(nodes) {}
+
+  std::size_t nodes() const { return n_; }
+  double z_cm(BaseMotion, std::span<const double> y) const { return mean(y, 0); }
+  double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
+  void save(core::Snapshot&) const {}
+  void restore(const core::Snapshot&) {}
+  void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
+  bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
+  double grid_position(BaseMotion) const { return 0.0; }
+  template <class BaseAt>
+  double frame_step_limit(double, double t_limit, std::span<const double>, const BaseAt&) const {
+    return t_limit;
+  }
+  double mass_lost(std::span<const double>) const { return 0.0; }
+  // Node positions, m, and velocities, m/s.
+  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
+  std::vector<double> velocity_profile(std::span<const double> y) const {
+    return every_other(y, 1);
+  }
+  void set_uniform_velocity(std::vector<double>& y, double v) const {
+    for (std::size_t i = 0; i < n_; ++i) y[2 * i + 1] = v;
+  }
+  double cell_width() const { return 0.0; }
+  double grid_top() const { return 0.0; }
+
+ private:
+  double mean(std::span<const double> y, std::size_t offset) const {
+    double a = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) a += y[2 * i + offset];
+    return a / static_cast<double>(n_);
+  }
+  std::size_t n_;
+};
+
 // The Lagrangian discretisation in the protocol's terms.
 template <class K>
-class LagrangianModel {
+class LagrangianModel : public LabFrameNodes {
  public:
   LagrangianModel(const K& kernel, const BsrSettings& s, const Material& mat)
-      : col_(kernel, make_wall_kernel(mat, s.wall_overrides),
+      : LabFrameNodes(static_cast<std::size_t>(s.n_particles * s.nodes_per_particle)),
+        col_(kernel, make_wall_kernel(mat, s.wall_overrides),
              static_cast<std::size_t>(s.n_particles * s.nodes_per_particle),
              mat.mass * s.n_particles, s.gravity, s.base),
         base_(s.base),
         reach_(kernel.capabilities().radius),
-        wall_(make_wall_kernel(mat, s.wall_overrides)),
-        n_(col_.nodes()) {
+        wall_(make_wall_kernel(mat, s.wall_overrides)) {
     const double h0 = mat.diameter / s.nodes_per_particle;
     if constexpr (requires { kernel.max_node_mass(); }) {
       if (!(col_.node_mass() < kernel.max_node_mass())) {
@@ -97,7 +139,7 @@ class LagrangianModel {
     const double bottom = K::kind == KernelKind::density && base_ == BaseTreatment::wall_kernel
                               ? wall_.support()
                               : 0.5 * spacing_;
-    for (std::size_t i = 0; i < n_; ++i) y[2 * i] = bottom + static_cast<double>(i) * spacing_;
+    for (std::size_t i = 0; i < nodes(); ++i) y[2 * i] = bottom + static_cast<double>(i) * spacing_;
     return y;
   }
   void configure(CvodeOptions& opt, std::span<const double> y) const {
@@ -110,50 +152,20 @@ class LagrangianModel {
   NodeEnergies energies(BaseMotion b, std::span<const double> y) const {
     return col_.energies(b, y);
   }
-  double z_cm(BaseMotion, std::span<const double> y) const { return mean(y, 0); }
-  double v_cm(BaseMotion, std::span<const double> y) const { return mean(y, 1); }
-  // The lab frame throughout: no state of its own for a checkpoint.
-  void save(core::Snapshot&) const {}
-  void restore(const core::Snapshot&) {}
-  void change_frame(std::vector<double>&, BaseMotion, BaseMotion) const {}
-  bool update_frame(BaseMotion, std::vector<double>&) const { return false; }
-  double grid_position(BaseMotion) const { return 0.0; }
-  template <class BaseAt>
-  double frame_step_limit(double, double t_limit, std::span<const double>, const BaseAt&) const {
-    return t_limit;
-  }
   bool on_base(BaseMotion b, std::span<const double> y) const {
     // The mirror acts on a node within half the kernel's reach (it meets its own image).
     if (base_ == BaseTreatment::mirror) return y[0] - b.position < 0.5 * reach_;
     return y[0] - b.position < wall_.support();
   }
   // Top node - bottom node + one close-packed spacing.
-  double height(std::span<const double> y) const { return y[2 * (n_ - 1)] - y[0] + spacing_; }
-  // Mass is conserved by construction (crossing nodes are refused by rhs()).
-  double mass_lost(std::span<const double>) const { return 0.0; }
+  double height(std::span<const double> y) const { return y[2 * (nodes() - 1)] - y[0] + spacing_; }
   double power(BaseMotion b, std::span<const double> y) const { return col_.power(b, y); }
-  // Node positions, m, and velocities, m/s.
-  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
-  std::vector<double> velocity_profile(std::span<const double> y) const {
-    return every_other(y, 1);
-  }
-  void set_uniform_velocity(std::vector<double>& y, double v) const {
-    for (std::size_t i = 0; i < n_; ++i) y[2 * i + 1] = v;
-  }
-  double cell_width() const { return 0.0; }
-  double grid_top() const { return 0.0; }
 
  private:
-  double mean(std::span<const double> y, std::size_t offset) const {
-    double a = 0.0;
-    for (std::size_t i = 0; i < n_; ++i) a += y[2 * i + offset];
-    return a / static_cast<double>(n_);
-  }
   LagrangianColumn<K> col_;
   BaseTreatment base_;
   double reach_;
   WallKernel wall_;
-  std::size_t n_;
   double spacing_ = 0.0;
 };
 

@@ -20,6 +20,7 @@
 // eta gives that mode the damping ratio `body_damping`.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -67,6 +68,26 @@ inline double one_sided_damping_ratio(double eps) {
 inline double one_sided_damping(double stiffness, double reduced_mass, double eps) {
   return 2.0 * one_sided_damping_ratio(eps) * std::sqrt(stiffness * reduced_mass);
 }
+
+// A linear spring k with a dashpot zeta acting only while the surfaces approach and overlap
+// (Eq. 3-4 with the one-sided dashpot): overlap delta, separating velocity v_n (> 0 apart); the
+// force is on the upper surface, > 0 pushing the surfaces apart.
+struct OneSidedContact {
+  double stiffness = 0.0, damping = 0.0;
+
+  double force(double delta, double v_n) const {
+    return delta > 0.0 ? stiffness * delta + damping * std::max(-v_n, 0.0) : 0.0;
+  }
+  double conservative(double delta) const { return delta > 0.0 ? stiffness * delta : 0.0; }
+  double viscous(double delta, double v_n) const {
+    return delta > 0.0 ? damping * std::max(-v_n, 0.0) : 0.0;
+  }
+  double energy(double delta) const { return delta > 0.0 ? 0.5 * stiffness * delta * delta : 0.0; }
+  // The closed-form restitution of this contact on a rigid reduced mass m_r.
+  double restitution(double reduced_mass) const {
+    return one_sided_dashpot_restitution(0.5 * damping / std::sqrt(stiffness * reduced_mass));
+  }
+};
 
 class Collisional {
  public:
@@ -146,43 +167,26 @@ class Collisional {
   double body_viscosity() const {
     return 2.0 * p_.body_damping * body_modulus() / body_frequency();
   }
-  // The contact force on the upper surface (> 0 pushes the surfaces apart), overlap delta,
-  // separating velocity v_n (Eq. 3-4 with the one-sided dashpot).
+  // The particle contact (m_r = m/2) and the base contact (m_r = m): one law, two constants.
+  OneSidedContact particle_contact() const { return {p_.stiffness, p_.damping}; }
+  OneSidedContact base_contact() const { return {p_.wall_stiffness, p_.wall_damping}; }
   double contact_force(double delta, double v_n) const {
-    return delta > 0.0 ? p_.stiffness * delta + p_.damping * std::max(-v_n, 0.0) : 0.0;
+    return particle_contact().force(delta, v_n);
   }
-  double contact_conservative(double delta) const {
-    return delta > 0.0 ? p_.stiffness * delta : 0.0;
-  }
+  double contact_conservative(double delta) const { return particle_contact().conservative(delta); }
   double contact_viscous(double delta, double v_n) const {
-    return delta > 0.0 ? p_.damping * std::max(-v_n, 0.0) : 0.0;
+    return particle_contact().viscous(delta, v_n);
   }
-  double contact_energy(double delta) const {
-    return delta > 0.0 ? 0.5 * p_.stiffness * delta * delta : 0.0;
-  }
-  double wall_force(double delta, double v_n) const {
-    return delta > 0.0 ? p_.wall_stiffness * delta + p_.wall_damping * std::max(-v_n, 0.0) : 0.0;
-  }
-  double wall_conservative(double delta) const {
-    return delta > 0.0 ? p_.wall_stiffness * delta : 0.0;
-  }
-  double wall_viscous(double delta, double v_n) const {
-    return delta > 0.0 ? p_.wall_damping * std::max(-v_n, 0.0) : 0.0;
-  }
-  double wall_energy(double delta) const {
-    return delta > 0.0 ? 0.5 * p_.wall_stiffness * delta * delta : 0.0;
-  }
+  double contact_energy(double delta) const { return particle_contact().energy(delta); }
+  double wall_force(double delta, double v_n) const { return base_contact().force(delta, v_n); }
+  double wall_conservative(double delta) const { return base_contact().conservative(delta); }
+  double wall_viscous(double delta, double v_n) const { return base_contact().viscous(delta, v_n); }
+  double wall_energy(double delta) const { return base_contact().energy(delta); }
 
   // The restitution of a rigid pair (m_r = m/2) and of a rigid body on the base (m_r = m): the
   // closed form above. The reference of the resolution study (bench/bsr_restitution.cpp).
-  double pair_restitution() const {
-    return one_sided_dashpot_restitution(0.5 * p_.damping /
-                                         std::sqrt(p_.stiffness * 0.5 * p_.mass));
-  }
-  double wall_restitution() const {
-    return one_sided_dashpot_restitution(0.5 * p_.wall_damping /
-                                         std::sqrt(p_.wall_stiffness * p_.mass));
-  }
+  double pair_restitution() const { return particle_contact().restitution(0.5 * p_.mass); }
+  double wall_restitution() const { return base_contact().restitution(p_.mass); }
 
   // Long-wave limit of a packed column (contacts and bodies in series): the pressure
   // K_eff (rho/rho_c - 1) in compression, 0 in tension, 1/K_eff = 1/(k d) + 1/E.
