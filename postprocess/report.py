@@ -13,15 +13,18 @@ kernel calibration (when their outputs are present); a verdict per claim, by the
 (printed at the top of the report; docs/bridge.md, "Reading the verdicts"): holds within 2 combined
 sigma, marginal to 3, fails beyond; a beta only from an Eq. 5 fit that counts, else "no 1/N law".
 
-Defaults: RUNS/fig2a/results.h5 and RUNS/fig2b/results.h5 (DEM), RUNS/bsr_beta/results.h5 (BSR),
+Defaults: RUNS/fig2a/results.h5 and RUNS/fig2b/results.h5 (DEM), RUNS/bsr_beta/results.h5,
+RUNS/bsr_calibrated/results.h5 and RUNS/bsr_collisional/results.h5 (BSR),
 every RUNS/*/results.h5 whose case has scene.type slot2d or box3d (eps^D), RUNS/calibration and
-RUNS/compare. ``--run missing`` runs what is absent and has a case file (the sweeps in SWEEPS:
+RUNS/compare, RUNS/compare_calibrated, RUNS/compare_collisional* (each comparison also gets the verdict
+"E(t) within rel. L2 of ln E 0.3 of the DEM's"). ``--run missing`` runs what is absent and has a case file (the sweeps in SWEEPS:
 cases/fig2a, fig2b, bsr_beta, bsr_calibrated, epsd_slot2d, epsd_box3d, fig6_L5 ... fig6_L40; then
 compare.py case and calibrate.py on cases/bridge_compare.toml); ``--run all`` reruns them (about
 2 hours on 2 cores). Without --run nothing is run (seconds).
 """
 
 import argparse
+import csv
 import glob
 import json
 import math
@@ -474,6 +477,27 @@ def launch_section(results, labels):
     return lines + [""], allr
 
 
+E_DISTANCE_BOUND = 0.3
+
+
+def energy_distance_verdict(cmp_dir):
+    """The verdict on one engines' comparison (compare.py runs/case output): the continuum's E(t)
+    within a relative L2 distance of ln E of 0.3 of the DEM's (compare.rel_l2_ln_energy, the
+    DEM the reference). No sigma: a bound, held or not."""
+    path = os.path.join(cmp_dir, "compare_table.csv")
+    if not os.path.exists(path):
+        return []
+    with open(path) as fh:
+        rows = [r for r in csv.DictReader(fh) if r["quantity"].startswith("rel. L2 of ln E")]
+    if not rows:
+        return []
+    l2 = float(rows[0]["b_minus_a"])
+    v = "holds" if l2 <= E_DISTANCE_BOUND else "fails"
+    return [(f"E(t) within rel. L2 of ln E {E_DISTANCE_BOUND} of the DEM's (`{cmp_dir}`)", v,
+             f"rel. L2 = {l2:.4f} ({rows[0]['quantity']}; bound {E_DISTANCE_BOUND}), "
+             f"`{path}`")]
+
+
 def read_calibration(path):
     f = os.path.join(path, "calibration.json")
     if not os.path.exists(f):
@@ -589,7 +613,8 @@ def main(argv=None):
         if os.path.exists(p)]
     bsr = args.bsr if args.bsr is not None else [
         p for p in (os.path.join(rd, "bsr_beta", "results.h5"),
-                    os.path.join(rd, "bsr_calibrated", "results.h5")) if os.path.exists(p)]
+                    os.path.join(rd, "bsr_calibrated", "results.h5"),
+                    os.path.join(rd, "bsr_collisional", "results.h5")) if os.path.exists(p)]
     eps_d = args.eps_d if args.eps_d is not None else sorted(glob.glob(os.path.join(rd, "*",
                                                                                "results.h5")))
     cal_dirs = args.calibration if args.calibration else [
@@ -597,7 +622,8 @@ def main(argv=None):
         if os.path.isdir(d)] or [os.path.join(rd, "calibration")]
     cmp_dirs = args.compare if args.compare else [
         d for d in (os.path.join(rd, "compare"), os.path.join(rd, "compare_calibrated"))
-        if os.path.isdir(d)] or [os.path.join(rd, "compare")]
+        if os.path.isdir(d)] + sorted(glob.glob(os.path.join(rd, "compare_collisional*"))) or [
+        os.path.join(rd, "compare")]
     os.makedirs(args.out, exist_ok=True)
 
     need = ("point", "set", "n_particles", "tau_r_mean", "tau_r_std", "launch_velocity_mean",
@@ -701,6 +727,7 @@ def main(argv=None):
                    f"\"{b.get('kernel_parameters', '') or 'defaults'}\"", ""]
         with open(table) as fh:
             md += [fh.read(), ""]
+        verdicts += energy_distance_verdict(cmp_dir)
         for png in ("compare_energy.png", "compare_spacetime.png"):
             src = os.path.join(cmp_dir, png)
             if os.path.exists(src):

@@ -65,6 +65,26 @@ def genuine(n, al, gl):
     return 0.6 * al / n ** 0.84 + gl
 
 
+class EnergyDistance(unittest.TestCase):
+    """The E(t) verdict of one engines' comparison: rel. L2 of ln E <= 0.3 holds, above fails,
+    read from compare.py's compare_table.csv; no table, no verdict."""
+
+    def write_table(self, d, l2):
+        with open(os.path.join(d, "compare_table.csv"), "w") as fh:
+            fh.write("quantity,a,b,b_minus_a,relative\n"
+                     "tau_r (s),1.5,1.45,-0.05,-0.033\n"
+                     f"\"rel. L2 of ln E on [0.0167, 1.5] s\",nan,nan,{l2!r},nan\n")
+
+    def test_bound(self):
+        with tempfile.TemporaryDirectory() as d:
+            self.assertEqual(report.energy_distance_verdict(d), [])
+            for l2, v in ((0.25, "holds"), (0.3, "holds"), (0.31, "fails"), (4.98, "fails")):
+                self.write_table(d, l2)
+                (claim, got, ev), = report.energy_distance_verdict(d)
+                self.assertEqual(got, v, l2)
+                self.assertIn(f"{l2:.4f}", ev)
+
+
 class FitGate(unittest.TestCase):
     """Each synthetic sweep gets the verdict of the rules (report.RULES), for the right reason."""
 
