@@ -50,6 +50,7 @@
 
 #include "tapdecay/bsr/cvode.hpp"
 #include "tapdecay/bsr/run.hpp"
+#include "tapdecay/bsr/settings.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/core/tap.hpp"
@@ -123,6 +124,8 @@ struct Scene {
   // k * series_dt for the output.
   double sample_interval = 1e-7, series_dt = 2.5e-4;
   bsr::KernelOverrides kernel_overrides;  // --kernel-override name=value (diagnostics)
+  // The grid (--discretisation): the same matrix on the Eulerian grid is one option away.
+  bsr::Discretisation discretisation = bsr::Discretisation::lagrangian;
 };
 
 struct Task {
@@ -168,6 +171,7 @@ void child_run(const Task& t, const Scene& sc, int fd) {
   s.max_time = sc.max_time;
   s.sample_interval = sc.sample_interval;
   s.kernel_overrides = sc.kernel_overrides;
+  s.discretisation = sc.discretisation;
   const core::HalfSine tap(sc.frequency, sc.amplitude_over_d * kDiameter * (1.0 + 1e-9 * t.member));
   std::string status, message;
   bsr::BsrResult r;
@@ -335,8 +339,9 @@ struct Options {
       "[--rtol 1e-4,...] [--gmres-nodes K|0] [--ref-rtol R] [--ref-methods list] [--members M] "
       "[--sens kernel:nodes,...] [--sens-methods list] [--sens-rtol list] [--no-sens] "
       "[--no-ref] [--no-matrix] [--run-budget CPU_S] [--run-timeout S] [--deadline S] "
-      "[--jobs J] [--atol A] [--series-dt S] [--max-time S] [--eps E] "
-      "[--amplitude-over-d A] [--contact-time T] [--kernel-override NAME=VALUE ...]\n",
+      "[--jobs J] [--atol A] [--series-dt S] [--sample-interval S] [--max-time S] [--eps E] "
+      "[--amplitude-over-d A] [--contact-time T] [--kernel-override NAME=VALUE ...] "
+      "[--discretisation lagrangian|eulerian]\n",
       why);
   std::exit(2);
 }
@@ -400,6 +405,10 @@ int main(int argc, char** argv) try {
       o.scene.atol = std::stod(next());
     else if (a == "--series-dt")
       o.scene.series_dt = std::stod(next());
+    else if (a == "--discretisation")
+      o.scene.discretisation = bsr::parse_discretisation(next());
+    else if (a == "--sample-interval")
+      o.scene.sample_interval = std::stod(next());
     else if (a == "--max-time")
       o.scene.max_time = std::stod(next());
     else if (a == "--eps")
@@ -508,6 +517,7 @@ int main(int argc, char** argv) try {
       << ", \"sample_interval\": " << num(o.scene.sample_interval)
       << ", \"series_dt\": " << num(o.scene.series_dt)
       << ", \"max_time\": " << num(o.scene.max_time) << ", \"rest_threshold\": 1e-05"
+      << ", \"discretisation\": " << quote(bsr::to_string(o.scene.discretisation))
       << ", \"kernel_overrides\": {" <<
         [&] {
           std::string l;

@@ -1,0 +1,106 @@
+#!/usr/bin/env bash
+# Regenerates every number of the collisional kernel in docs/bsr.md ("collisional: measured" and
+# "What the collisional kernel reaches") and the verdict report's collisional rows, from a build in
+# build/ (targets tapdecay, tapdecay_bsr_restitution, tapdecay_bsr_work_precision,
+# bsr_collisional_test):
+#
+#   bash bench/bsr_collisional_numbers.sh [--only PARTS] [--runs DIR] [--jobs J]
+#
+# PARTS, a comma list (default: all of them, in this order; about 3 CPU-hours on the 2-core
+# sandbox, most of it the two sweeps):
+#   restitution  bench/results/bsr_restitution.txt (R = 30, 1-16 nodes; R = 10, 2 and 8 nodes)
+#   tests        bench/results/bsr_collisional_tests.txt: the eps = 1 drift and Eq. 17 residual,
+#                the N = 3, 16 nodes run (the tests' printed lines)
+#   dem          RUNS/fig2b (the DEM's ensembles on the same points; skipped if present)
+#   protocol     bench/results/bsr_collisional_protocol.md: single runs, N = 1, 5, 10, 20
+#   compare      bench/results/bsr_collisional_compare.md: E(t) against the DEM, rel. L2 of ln E
+#                (RUNS/compare_collisional_*)
+#   sweep        bench/results/bsr_collisional_sweep.md: cases/bsr_collisional.toml (single runs)
+#   ensemble     bench/results/bsr_collisional_ensemble.md: cases/bsr_collisional_ensemble.toml
+#   wp           bench/results/bsr_collisional_wp.{md,json,png}: tau_r error against CPU time at
+#                N = 20 (docs/figures/bsr_collisional_wp.png)
+#   report       RUNS/report_collisional/report.md: postprocess/report.py on the ensemble sweep and
+#                the comparisons
+# Run files go to RUNS (default runs/); a part whose runs exist reuses them (delete RUNS/... to
+# redo). Wall times depend on the machine's load; tau_r does not.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+only=all runs=runs jobs=$(nproc 2>/dev/null || echo 2)
+while [ $# -gt 0 ]; do
+  case $1 in
+    --only) only=$2; shift 2 ;;
+    --runs) runs=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
+    *) echo "usage: $0 [--only PARTS] [--runs DIR] [--jobs J]" >&2; exit 2 ;;
+  esac
+done
+py=/usr/bin/python3 exe=build/src/cli/tapdecay res=bench/results
+want() { [ "$only" = all ] || [[ ",$only," == *",$1,"* ]]; }
+step() { echo "== $1 ($(date -u +%H:%M:%S))"; }
+mkdir -p "$runs" "$res"
+
+if want restitution; then
+  step restitution
+  {
+    echo "# machine: 2-core sandbox shared with other jobs (timings not recorded); $(date -u +%F)"
+    echo "# command: build/bench/tapdecay_bsr_restitution --nodes 1,2,4,8,16"
+    build/bench/tapdecay_bsr_restitution --nodes 1,2,4,8,16
+    printf '\n# the same at rigidity 10 (the O(1/R^2) shift): --rigidity 10 --nodes 2,8\n'
+    build/bench/tapdecay_bsr_restitution --rigidity 10 --nodes 2,8 | grep -v '^#'
+  } > $res/bsr_restitution.txt
+fi
+if want tests; then
+  step tests
+  build/tests/bsr/bsr_collisional_test --gtest_filter='Collisional.*' 2>&1 |
+    grep '^\[collisional\]\|OK \]\|FAILED' > $res/bsr_collisional_tests.txt
+fi
+if want dem && [ ! -f "$runs/fig2b/results.csv" ]; then
+  step "dem (fig2b)"
+  $exe sweep cases/fig2b.toml --set output.directory="$runs" -j "$jobs" -q
+fi
+if want protocol; then
+  step protocol
+  $py bench/bsr_collisional_protocol.py --tapdecay $exe --runs "$runs/collisional_protocol" \
+    --dem "$runs/fig2b/results.csv" -o $res --reuse
+fi
+if want compare; then
+  step compare
+  $py bench/bsr_collisional_compare.py --tapdecay $exe --runs "$runs" --out $res --reuse
+fi
+if want sweep; then
+  step sweep
+  $exe sweep cases/bsr_collisional.toml --set output.directory="$runs" -j "$jobs" -q
+  $py bench/bsr_collisional_sweep.py "$runs/bsr_collisional/runs" --dem "$runs/fig2b/results.csv" \
+    --tapdecay $exe --json $res/bsr_collisional_sweep.json > $res/bsr_collisional_sweep.md
+fi
+if want ensemble; then
+  step ensemble
+  $exe sweep cases/bsr_collisional_ensemble.toml --set output.directory="$runs" -j "$jobs" -q
+  $py bench/bsr_collisional_sweep.py "$runs/bsr_collisional_ensemble/runs" \
+    --dem "$runs/fig2b/results.csv" --tapdecay $exe --json $res/bsr_collisional_ensemble.json \
+    > $res/bsr_collisional_ensemble.md
+fi
+if want wp; then
+  step "wp (N = 20)"
+  # The converged reference: 4 nodes per particle, bdf_band, rtol 1e-7; the chaos floor: 4
+  # members at 1 node, adams, rtol 1e-6; the matrix: 1 and 2 nodes, adams and bdf_band.
+  build/bench/tapdecay_bsr_work_precision --kernels collisional --n 20 --eps 0.9 \
+    --amplitude-over-d 2 --nodes 1,2 --methods adams,bdf_band --rtol 1e-3,1e-4,1e-5,1e-6 \
+    --gmres-nodes 0 --no-ref --members 4 --sens collisional:1 --sens-methods adams --sens-rtol 1e-6 \
+    --sample-interval 1e-3 --series-dt 1e-3 --run-budget 120 --run-timeout 1200 \
+    --deadline 7200 --jobs 1 --out "$runs/bsr_collisional_wp.json"
+  build/bench/tapdecay_bsr_work_precision --kernels collisional --n 20 --eps 0.9 \
+    --amplitude-over-d 2 --nodes 4 --no-matrix --no-sens --ref-methods bdf_band --ref-rtol 1e-7 \
+    --sample-interval 1e-3 --series-dt 1e-3 --run-timeout 3600 --jobs 1 \
+    --out "$runs/bsr_collisional_wp_ref.json"
+  $py bench/plot_bsr_collisional_wp.py "$runs/bsr_collisional_wp.json" \
+    "$runs/bsr_collisional_wp_ref.json" -o $res
+  cp $res/bsr_collisional_wp.png docs/figures/bsr_collisional_wp.png
+fi
+if want report; then
+  step report
+  cmp=$(ls -d "$runs"/compare_collisional_* 2>/dev/null || true)
+  bash scripts/report.sh "$runs/report_collisional" --runs-dir "$runs" \
+    --bsr "$runs/bsr_collisional_ensemble/results.h5" --compare $cmp
+fi
+step done
