@@ -82,19 +82,21 @@ if want ensemble; then
 fi
 if want wp; then
   step "wp (N = 20)"
-  # The converged reference: 4 nodes per particle, bdf_band, rtol 1e-7; the chaos floor: 4
-  # members at 1 node, adams, rtol 1e-6; the matrix: 1 and 2 nodes, adams and bdf_band.
-  build/bench/tapdecay_bsr_work_precision --kernels collisional --n 20 --eps 0.9 \
-    --amplitude-over-d 2 --nodes 1,2 --methods adams,bdf_band --rtol 1e-3,1e-4,1e-5,1e-6 \
-    --gmres-nodes 0 --no-ref --members 4 --sens collisional:1 --sens-methods adams --sens-rtol 1e-6 \
-    --sample-interval 1e-3 --series-dt 1e-3 --run-budget 120 --run-timeout 1200 \
-    --deadline 7200 --jobs 1 --out "$runs/bsr_collisional_wp.json"
-  build/bench/tapdecay_bsr_work_precision --kernels collisional --n 20 --eps 0.9 \
-    --amplitude-over-d 2 --nodes 4 --no-matrix --no-sens --ref-methods bdf_band --ref-rtol 1e-7 \
-    --sample-interval 1e-3 --series-dt 1e-3 --run-timeout 3600 --jobs 1 \
-    --out "$runs/bsr_collisional_wp_ref.json"
-  $py bench/plot_bsr_collisional_wp.py "$runs/bsr_collisional_wp.json" \
-    "$runs/bsr_collisional_wp_ref.json" -o $res
+  # The matrix: 1 node per particle, adams and bdf_band, rtol 1e-4..1e-6; 2 nodes, bdf_band,
+  # 1e-4 and 1e-5; the chaos floor: 3 members at 1 node, adams, 1e-5. The converged tau_r: the
+  # 2-node, bdf_band, rtol 1e-6 run of the E(t) comparison at N = 20 (part compare).
+  wp="build/bench/tapdecay_bsr_work_precision --kernels collisional --n 20 --eps 0.9
+      --amplitude-over-d 2 --gmres-nodes 0 --no-ref --sample-interval 1e-3 --series-dt 1e-3
+      --run-timeout 3600 --deadline 7200 --jobs 1"
+  $wp --nodes 1 --methods adams,bdf_band --rtol 1e-4,1e-5,1e-6 --no-sens --run-budget 40 \
+    --out "$runs/bsr_collisional_wp_1node.json"
+  $wp --nodes 2 --methods bdf_band --rtol 1e-4,1e-5 --members 3 --sens collisional:1 \
+    --sens-methods adams --sens-rtol 1e-5 --run-budget 60 --out "$runs/bsr_collisional_wp_2node.json"
+  conv=$($py -c "import h5py, sys; print(repr(float(h5py.File(sys.argv[1])['summary'].attrs['tau_r'])))" \
+    "$runs/compare_collisional_n20/bsr.h5")
+  $py bench/plot_bsr_collisional_wp.py "$runs/bsr_collisional_wp_1node.json" \
+    "$runs/bsr_collisional_wp_2node.json" --converged "$conv" \
+    --converged-label "2 nodes, bdf_band, rtol 1e-6 (compare_collisional_n20/bsr.h5)" -o $res
   cp $res/bsr_collisional_wp.png docs/figures/bsr_collisional_wp.png
 fi
 if want report; then

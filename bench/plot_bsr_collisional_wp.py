@@ -59,6 +59,8 @@ def main():
     ap.add_argument("-o", "--out", default="bench/results")
     ap.add_argument("--converged", type=float, default=None,
                     help="the converged tau_r (s), instead of the finest ref run")
+    ap.add_argument("--converged-label", default="--converged",
+                    help="where the --converged value comes from (printed)")
     ap.add_argument("--target", type=float, default=0.02)
     ap.add_argument("--stem", default="bsr_collisional_wp")
     a = ap.parse_args()
@@ -78,7 +80,7 @@ def main():
         # The reference group; without one, the finest node count's tightest matrix run.
         refs = [r for r in ok if r["group"] == "ref"] or [r for r in ok if r["group"] == "matrix"]
         if a.converged is not None:
-            conv, conv_src = a.converged, "--converged"
+            conv, conv_src = a.converged, a.converged_label
         elif refs:
             best = max(refs, key=lambda r: (r["nodes"], -r["rtol"]))
             conv = best["tau_r"]
@@ -89,7 +91,7 @@ def main():
         floor = float(np.std(sens, ddof=1) / np.mean(sens)) if len(sens) > 1 else math.nan
         rows = []
         for r in ok:
-            if r["group"] == "sens" and r["member"] > 0:
+            if r["group"] == "sens":  # the members set the chaos floor only
                 continue
             rows.append({"grid": r["grid"], "method": r["method"], "nodes": r["nodes"],
                          "rtol": r["rtol"], "group": r["group"], "tau_r": r["tau_r"],
