@@ -81,7 +81,7 @@ def main():
     print("|---|---|---|---|---|---|---|")
     fits, points = {}, []
     for eps in sorted({k[0] for k in bsr}):
-        rows_bsr, rows_dem = [], []
+        rows_bsr, rows_dem, rows_same = [], [], []
         for n in sorted(k[1] for k in bsr if k[0] == eps):
             t, se, m = bsr[(eps, n)]
             if (eps, n) in dem:
@@ -92,12 +92,15 @@ def main():
                 print(f"| {eps} | {n} | {m} | {shown} | {td:.4f} +- {sd:.4f} | "
                       f"{t / td - 1:+.2%} | {z:+.1f} |")
                 rows_bsr.append((n, t, se if own else sd))
+                rows_same.append((n, t, sd))
                 rows_dem.append((n, td, sd))
                 points.append({"eps": eps, "n": n, "members": m, "tau_r": t, "sem": se,
                                "tau_r_dem": td, "sem_dem": sd, "z": z})
         if len(rows_bsr) >= 3:
             fits[eps] = {"collisional": fit(a.tapdecay, rows_bsr),
                          "dem": fit(a.tapdecay, rows_dem),
+                         # like for like: the continuum's tau_r weighted as the DEM's
+                         "collisional_dem_sigma": fit(a.tapdecay, rows_same),
                          "collisional_sigma": "own sem" if all(
                              math.isfinite(bsr[(eps, r[0])][1]) for r in rows_bsr)
                          else "DEM sem"}
@@ -106,22 +109,25 @@ def main():
           "counts (report.py's rules) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for eps, fs in fits.items():
-        for model in ("collisional", "dem"):
+        for model in ("collisional", "collisional_dem_sigma", "dem"):
             f = fs[model]
             pts = [p for p in points if p["eps"] == eps]
-            tau = [p["tau_r"] if model == "collisional" else p["tau_r_dem"] for p in pts]
+            tau = [p["tau_r_dem"] if model == "dem" else p["tau_r"] for p in pts]
             reasons, _ = report.fit_gate(f, [p["n"] for p in pts], tau)
             fs[f"{model}_gate"] = reasons
-            sig = fs["collisional_sigma"] if model == "collisional" else "own sem"
+            sig = {"collisional": fs["collisional_sigma"], "collisional_dem_sigma": "DEM sem",
+                   "dem": "own sem"}[model]
             print(f"| {eps} | {model} | {len(pts)} | {f['alpha']:.4g} +- {f['alpha_err']:.2g} | "
                   f"{f['beta']:.4f} +- {f['beta_err']:.4f} | {f['gamma']:.4g} +- "
                   f"{f['gamma_err']:.2g} | {f['reduced_chi2']:.3g} | {sig} | "
                   f"{'yes' if not reasons else 'no: ' + '; '.join(reasons)} |")
-        c, d = fs["collisional"], fs["dem"]
-        v, z = report.verdict(c["beta"], c["beta_err"], d["beta"], d["beta_err"])
-        fs["beta_vs_dem"] = {"verdict": v, "z": z}
-        print(f"\neps = {eps}: beta collisional against the DEM's: {v} "
-              f"({report.evidence('beta', c['beta'], c['beta_err'], d['beta'], d['beta_err'], z)})")
+        d = fs["dem"]
+        for model in ("collisional", "collisional_dem_sigma"):
+            c = fs[model]
+            v, z = report.verdict(c["beta"], c["beta_err"], d["beta"], d["beta_err"])
+            fs[f"{model}_beta_vs_dem"] = {"verdict": v, "z": z}
+            print(f"\neps = {eps}: beta {model} against the DEM's: {v} "
+                  f"({report.evidence('beta', c['beta'], c['beta_err'], d['beta'], d['beta_err'], z)})")
     print()
     json.dump(fits, sys.stdout, indent=1)
     print()
