@@ -168,6 +168,7 @@ class BoxScene {
   void cell_grid();
   int cell_of(double x, double y, double z) const;
   // Force loop (forces.hpp, walls.hpp).
+  void pack_kinematics(std::size_t begin, std::size_t end);
   ChunkSweep pair_forces(std::size_t begin, std::size_t end);
   ChunkSweep particle_forces(std::size_t begin, std::size_t end, const BaseState& base);
   void walls(std::size_t i, const BaseState& base, Load& load, ChunkSweep& acc);
@@ -183,6 +184,12 @@ class BoxScene {
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_;
   std::vector<double> wx_, wy_, wz_, alx_, aly_, alz_;  // omega and its derivative (Friction)
   std::vector<double> x0_, y0_, z0_;                    // positions at the last list build
+  // A copy of x y z . vx vy vz . (and wx wy wz . with friction) per particle side by side, for the
+  // pair loop: one or two cache lines per neighbour instead of six or nine. Written by kick_drift;
+  // valid for the compute_forces() that follows it (kinematics_fresh_), repacked otherwise.
+  static constexpr std::size_t kKin = has_friction ? 12 : 8;
+  std::vector<double> kin_;
+  bool kinematics_fresh_ = false;
   std::vector<std::int32_t> id_;
   std::vector<std::uint8_t> wall_touch_;  // kWalls per particle
   std::vector<double> wall_xi_;           // 3 kWalls per particle (Friction)
@@ -191,10 +198,12 @@ class BoxScene {
   // are i's own pairs, in_[in_begin_[i] ..] the pairs in which i is the second particle.
   std::vector<std::int32_t> pi_, pj_, own_, in_begin_, in_;
   std::vector<std::uint8_t> touch_;
-  std::vector<double> pf_;  // force on pi_ (minus on pj_), x y z of a pair side by side
-  std::vector<double> pt_;  // torque on both (Friction), likewise
+  // Each pair's slot, kSlot doubles side by side: the force on pi_ (minus on pj_), x y z; with
+  // friction then the torque on both and the tangential elastic displacement (the history), so
+  // that the pair loop streams one array and the gather reads one record per pair.
+  static constexpr std::size_t kSlot = has_friction ? 9 : 3, kTorque = 3, kXi = 6;
+  std::vector<double> pf_;
   std::vector<double> own_sum_, own_torque_;  // per particle: the sum over its own pairs
-  std::vector<double> xix_, xiy_, xiz_;       // tangential elastic displacement (Friction)
 
   // Linked cells.
   int ncx_ = 1, ncy_ = 1, ncz_ = 1;

@@ -94,7 +94,8 @@ std::vector<typename BoxScene<Law>::Open> BoxScene<Law>::open_contacts() const {
     Open o{a < b ? (a << 32 | b) : (b << 32 | a), {0.0, 0.0, 0.0}};
     if constexpr (has_friction) {
       const double sign = a < b ? 1.0 : -1.0;
-      o.xi[0] = sign * xix_[k], o.xi[1] = sign * xiy_[k], o.xi[2] = sign * xiz_[k];
+      const double* xi = &pf_[kSlot * k + kXi];
+      o.xi[0] = sign * xi[0], o.xi[1] = sign * xi[1], o.xi[2] = sign * xi[2];
     }
     open.push_back(o);
   }
@@ -202,11 +203,7 @@ void BoxScene<Law>::restore_history(const std::vector<Open>& open) {
   const double lx = spec_.width_x, ly = spec_.width_y, hx = 0.5 * lx, hy = 0.5 * ly;
   const bool per = spec_.periodic;
   touch_.assign(np, 0);
-  pf_.assign(3 * np, 0.0);
-  if constexpr (has_friction) {
-    for (auto* a : {&xix_, &xiy_, &xiz_}) a->assign(np, 0.0);
-    pt_.assign(3 * np, 0.0);
-  }
+  pf_.assign(kSlot * np, 0.0);
   if (open.empty()) return;
   box3d_detail::for_chunks(spec_.threads, np, [&](std::size_t, std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
@@ -222,7 +219,8 @@ void BoxScene<Law>::restore_history(const std::vector<Open>& open) {
       touch_[k] = 1;
       if constexpr (has_friction) {
         const double sign = a < bb ? 1.0 : -1.0;
-        xix_[k] = sign * it->xi[0], xiy_[k] = sign * it->xi[1], xiz_[k] = sign * it->xi[2];
+        double* xi = &pf_[kSlot * k + kXi];
+        xi[0] = sign * it->xi[0], xi[1] = sign * it->xi[1], xi[2] = sign * it->xi[2];
       }
     }
   });

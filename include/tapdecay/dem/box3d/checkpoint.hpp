@@ -26,9 +26,8 @@ void BoxScene<Law>::for_each_state(Self& self, F&& f) {
   f("x0", self.x0_), f("y0", self.y0_), f("z0", self.z0_);
   f("id", self.id_), f("wall_touch", self.wall_touch_), f("wall_xi", self.wall_xi_);
   f("pi", self.pi_), f("pj", self.pj_), f("own", self.own_), f("in_begin", self.in_begin_);
-  f("in", self.in_), f("touch", self.touch_), f("pf", self.pf_), f("pt", self.pt_);
+  f("in", self.in_), f("touch", self.touch_), f("pair_slot", self.pf_);
   f("own_sum", self.own_sum_), f("own_torque", self.own_torque_);
-  f("xix", self.xix_), f("xiy", self.xiy_), f("xiz", self.xiz_);
   f("cell_start", self.cell_start_), f("cell_list", self.cell_list_);
   f("partial", self.partial_);
   f("ncx", self.ncx_), f("ncy", self.ncy_), f("ncz", self.ncz_);

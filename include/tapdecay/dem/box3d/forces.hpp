@@ -15,11 +15,20 @@ namespace tapdecay::dem {
 
 template <class Law>
 ContactSweep BoxScene<Law>::compute_forces(const BaseState& base) {
-  if (need_build_) build_list();
   const std::size_t n = x_.size();
+  if (need_build_) {
+    build_list();  // may wrap and re-sort the particles
+    kinematics_fresh_ = false;
+  }
+  if (!kinematics_fresh_)
+    box3d_detail::for_chunks(spec_.threads, n, [&](std::size_t, std::size_t b, std::size_t e) {
+      pack_kinematics(b, e);
+    });
+  kinematics_fresh_ = false;  // the next evaluation needs a kick_drift (or a repack) first
   std::vector<ChunkSweep> pc(box3d_detail::chunks(n)), wc(box3d_detail::chunks(n));
-  own_sum_.assign(3 * n, 0.0);
-  if constexpr (has_friction) own_torque_.assign(3 * n, 0.0);
+  // Every entry is written by pair_forces: no need to clear them.
+  own_sum_.resize(3 * n);
+  if constexpr (has_friction) own_torque_.resize(3 * n);
     // One parallel region for both loops; the barrier between them completes every pair force.
 #pragma omp parallel num_threads(spec_.threads) if (spec_.threads > 1)
   {
@@ -45,9 +54,9 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::pair_forces(std::size_t begin,
   const NormalContact cp = spec_.law.pair;
   const double mu = spec_.friction;
   // Raw pointers: the compiler cannot otherwise keep them in registers across the stores below.
-  const double *const X = x_.data(), *const Y = y_.data(), *const Z = z_.data();
-  const double *const VX = vx_.data(), *const VY = vy_.data(), *const VZ = vz_.data();
-  const std::int32_t *const PI = pi_.data(), *const PJ = pj_.data();
+  // The particles' kinematics packed side by side (kin_): a neighbour is one or two cache lines.
+  const double* const K = kin_.data();
+  const std::int32_t* const PJ = pj_.data();
   std::uint8_t* const TOUCH = touch_.data();
   double* const PF = pf_.data();
   double* const OWN = own_sum_.data();
@@ -56,45 +65,51 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::pair_forces(std::size_t begin,
   ChunkSweep acc;
   for (std::size_t ip = begin; ip < end; ++ip) {
     double ox = 0.0, oy = 0.0, oz = 0.0, qx = 0.0, qy = 0.0, qz = 0.0;
+    // i's own pairs (i is their first particle): its kinematics once, in registers.
+    const std::size_t i = ip;
+    const double* const ki = K + kKin * i;
+    const double pxi = ki[0], pyi = ki[1], pzi = ki[2], vxi = ki[4], vyi = ki[5], vzi = ki[6];
     for (std::size_t k = OWNB[ip]; k < static_cast<std::size_t>(OWNB[ip + 1]); ++k) {
-      const std::size_t i = PI[k], j = PJ[k];
-      double dx = X[i] - X[j], dy = Y[i] - Y[j];
-      const double dz = Z[i] - Z[j];
+      const std::size_t j = PJ[k];
+      const double* const kj = K + kKin * j;
+      double dx = pxi - kj[0], dy = pyi - kj[1];
+      const double dz = pzi - kj[2];
       if (per) box3d_detail::nearest_image(dx, dy, lx, ly, hx, hy);
       const double rr = dx * dx + dy * dy + dz * dz;
       if (rr >= d2) {
         // An open pair holds zero force (and no history: dropped when the contact opens).
         if (TOUCH[k]) {
           TOUCH[k] = 0;
-          PF[3 * k] = PF[3 * k + 1] = PF[3 * k + 2] = 0.0;
-          if constexpr (has_friction)
-            xix_[k] = xiy_[k] = xiz_[k] = pt_[3 * k] = pt_[3 * k + 1] = pt_[3 * k + 2] = 0.0;
+          for (std::size_t u = 0; u < kSlot; ++u) PF[kSlot * k + u] = 0.0;
         }
         continue;
       }
       const double dist = std::sqrt(rr), inv = 1.0 / dist, delta = d - dist;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // from j to i
-      double vx = VX[i] - VX[j], vy = VY[i] - VY[j], vz = VZ[i] - VZ[j];
+      double vx = vxi - kj[4], vy = vyi - kj[5], vz = vzi - kj[6];
       const double vn = vx * nx + vy * ny + vz * nz;
       const double fn = Law::normal(cp, delta, vn, clip, acc.elastic);
       double fx = fn * nx, fy = fn * ny, fz = fn * nz;
       if constexpr (has_friction) {
         // Velocity of i's contact point relative to j's: v_i - v_j - r (w_i + w_j) x n.
-        const double sx = wx_[i] + wx_[j], sy = wy_[i] + wy_[j], sz = wz_[i] + wz_[j];
+        const double sx = ki[8] + kj[8], sy = ki[9] + kj[9], sz = ki[10] + kj[10];
         vx -= r * (sy * nz - sz * ny), vy -= r * (sz * nx - sx * nz), vz -= r * (sx * ny - sy * nx);
+        double* const slot = PF + kSlot * k;
+        double* const xi = slot + kXi;
         const TangentialForce t = Law::Tangential::force(pair_t_, mu, fn, nx, ny, nz, vx, vy, vz,
-                                                         TOUCH[k], dt, xix_[k], xiy_[k], xiz_[k]);
+                                                         TOUCH[k], dt, xi[0], xi[1], xi[2]);
         fx += t.fx, fy += t.fy, fz += t.fz;
         acc.elastic += t.energy;
         // Torque on both spheres: (-r n) x f_t.
-        pt_[3 * k] = -r * (ny * t.fz - nz * t.fy);
-        pt_[3 * k + 1] = -r * (nz * t.fx - nx * t.fz);
-        pt_[3 * k + 2] = -r * (nx * t.fy - ny * t.fx);
-        qx += pt_[3 * k], qy += pt_[3 * k + 1], qz += pt_[3 * k + 2];
+        double* const tq = slot + kTorque;
+        tq[0] = -r * (ny * t.fz - nz * t.fy);
+        tq[1] = -r * (nz * t.fx - nx * t.fz);
+        tq[2] = -r * (nx * t.fy - ny * t.fx);
+        qx += tq[0], qy += tq[1], qz += tq[2];
       } else {
         (void)r, (void)dt, (void)mu;
       }
-      PF[3 * k] = fx, PF[3 * k + 1] = fy, PF[3 * k + 2] = fz;
+      PF[kSlot * k] = fx, PF[kSlot * k + 1] = fy, PF[kSlot * k + 2] = fz;
       ox += fx, oy += fy, oz += fz;
       ++acc.active;
       acc.new_pair += TOUCH[k] == 0;
@@ -121,7 +136,6 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::particle_forces(std::size_t be
   const double* const own = own_sum_.data();
   const double* const own_t = has_friction ? own_torque_.data() : nullptr;
   const double* const pf = pf_.data();
-  const double* const pt = has_friction ? pt_.data() : nullptr;
   const std::int32_t* const in_begin = in_begin_.data();
   const std::int32_t* const in = in_.data();
   ChunkSweep acc;
@@ -132,8 +146,10 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::particle_forces(std::size_t be
       l.tx = own_t[3 * i], l.ty = own_t[3 * i + 1], l.tz = own_t[3 * i + 2];
     for (std::int32_t q = in_begin[i]; q < in_begin[i + 1]; ++q) {
       const std::int32_t k = in[q];
-      l.fx -= pf[3 * k], l.fy -= pf[3 * k + 1], l.fz -= pf[3 * k + 2];
-      if constexpr (has_friction) l.tx += pt[3 * k], l.ty += pt[3 * k + 1], l.tz += pt[3 * k + 2];
+      const double* const slot = pf + kSlot * k;
+      l.fx -= slot[0], l.fy -= slot[1], l.fz -= slot[2];
+      if constexpr (has_friction)
+        l.tx += slot[kTorque], l.ty += slot[kTorque + 1], l.tz += slot[kTorque + 2];
     }
     walls(i, base, l, acc);
     ax_[i] = l.fx * inv_m - drag * vx_[i];
@@ -144,7 +160,7 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::particle_forces(std::size_t be
       aly_[i] = l.ty * inv_i - drag * wy_[i];
       alz_[i] = l.tz * inv_i - drag * wz_[i];
     } else {
-      (void)inv_i, (void)own_t, (void)pt;
+      (void)inv_i, (void)own_t;
     }
   }
   return acc;

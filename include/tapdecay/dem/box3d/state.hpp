@@ -31,6 +31,7 @@ BoxScene<Law>::BoxScene(const BoxSpec& spec)
   for (std::size_t i = 0; i < n; ++i) id_[i] = static_cast<std::int32_t>(i);
   wall_touch_.assign(n * kWalls, 0);
   if constexpr (has_friction) wall_xi_.assign(n * kWalls * 3, 0.0);
+  kin_.assign(n * kKin, 0.0);
   place_touching();
 }
 
@@ -71,7 +72,7 @@ void BoxScene<Law>::set_state_by_id(const State& s) {
   std::fill(wall_touch_.begin(), wall_touch_.end(), 0);
   std::fill(wall_xi_.begin(), wall_xi_.end(), 0.0);
   pi_.clear(), pj_.clear(), touch_.clear();
-  xix_.clear(), xiy_.clear(), xiz_.clear();
+  pf_.clear();
   need_build_ = true;
   compute_forces({});
 }
@@ -92,10 +93,22 @@ void BoxScene<Law>::kick_drift(double half_dt, double dt) {
       const double dx = x_[i] - x0_[i], dy = y_[i] - y0_[i], dz = z_[i] - z0_[i];
       worst = std::max(worst, dx * dx + dy * dy + dz * dz);
     }
+    pack_kinematics(b, e);
     partial_[c] = worst;
   });
   for (double w : partial_)
     if (w > half_skin2) need_build_ = true;
+  kinematics_fresh_ = true;
+}
+
+template <class Law>
+void BoxScene<Law>::pack_kinematics(std::size_t begin, std::size_t end) {
+  double* const k = kin_.data();
+  for (std::size_t i = begin; i < end; ++i) {
+    double* const q = k + kKin * i;
+    q[0] = x_[i], q[1] = y_[i], q[2] = z_[i], q[4] = vx_[i], q[5] = vy_[i], q[6] = vz_[i];
+    if constexpr (has_friction) q[8] = wx_[i], q[9] = wy_[i], q[10] = wz_[i];
+  }
 }
 
 template <class Law>
@@ -238,8 +251,10 @@ template <class Law>
 int BoxScene<Law>::pairs_with_history() const {
   int count = 0;
   if constexpr (has_friction)
-    for (std::size_t k = 0; k < xix_.size(); ++k)
-      count += (xix_[k] != 0.0 || xiy_[k] != 0.0 || xiz_[k] != 0.0);
+    for (std::size_t k = 0; k < pi_.size(); ++k) {
+      const double* xi = &pf_[kSlot * k + kXi];
+      count += (xi[0] != 0.0 || xi[1] != 0.0 || xi[2] != 0.0);
+    }
   return count;
 }
 

@@ -11,17 +11,23 @@ namespace tapdecay::dem {
 
 template <class Law>
 void BoxScene<Law>::walls(std::size_t i, const BaseState& base, Load& l, ChunkSweep& acc) {
+  // Most particles touch no wall: the overlaps are tested here, inline, and a wall's contact is
+  // worked out (or its history dropped) only where it overlaps or touched at the last evaluation.
   const double r = radius_;
-  wall_contact(i, 0, r - (z_[i] - base.position), 0, 0, 1, base.velocity, spec_.law.wall, base_t_,
-               spec_.base_friction, l, acc);
+  const std::uint8_t* const touching = &wall_touch_[i * kWalls];
+  const double db = r - (z_[i] - base.position);
+  if (db > 0.0 || touching[0])
+    wall_contact(i, 0, db, 0, 0, 1, base.velocity, spec_.law.wall, base_t_, spec_.base_friction, l,
+                 acc);
   if (spec_.periodic) return;
   const double lx = spec_.width_x, ly = spec_.width_y;
   const NormalContact& cs = spec_.side;
   const double ms = spec_.side_friction;
-  wall_contact(i, 1, r - x_[i], 1, 0, 0, 0, cs, side_t_, ms, l, acc);
-  wall_contact(i, 2, r - (lx - x_[i]), -1, 0, 0, 0, cs, side_t_, ms, l, acc);
-  wall_contact(i, 3, r - y_[i], 0, 1, 0, 0, cs, side_t_, ms, l, acc);
-  wall_contact(i, 4, r - (ly - y_[i]), 0, -1, 0, 0, cs, side_t_, ms, l, acc);
+  const double d1 = r - x_[i], d2 = r - (lx - x_[i]), d3 = r - y_[i], d4 = r - (ly - y_[i]);
+  if (d1 > 0.0 || touching[1]) wall_contact(i, 1, d1, 1, 0, 0, 0, cs, side_t_, ms, l, acc);
+  if (d2 > 0.0 || touching[2]) wall_contact(i, 2, d2, -1, 0, 0, 0, cs, side_t_, ms, l, acc);
+  if (d3 > 0.0 || touching[3]) wall_contact(i, 3, d3, 0, 1, 0, 0, cs, side_t_, ms, l, acc);
+  if (d4 > 0.0 || touching[4]) wall_contact(i, 4, d4, 0, -1, 0, 0, cs, side_t_, ms, l, acc);
 }
 
 // Wall w of particle i at overlap delta, normal n into the particle, the wall moving at vwz along
