@@ -184,10 +184,11 @@ class BoxScene {
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_;
   std::vector<double> wx_, wy_, wz_, alx_, aly_, alz_;  // omega and its derivative (Friction)
   std::vector<double> x0_, y0_, z0_;                    // positions at the last list build
-  // A copy of x y z . vx vy vz . (and wx wy wz . with friction) per particle side by side, for the
-  // pair loop: one or two cache lines per neighbour instead of six or nine. Written by kick_drift;
-  // valid for the compute_forces() that follows it (kinematics_fresh_), repacked otherwise.
-  static constexpr std::size_t kKin = has_friction ? 12 : 8;
+  // With friction, a copy of x y z . vx vy vz . wx wy wz . per particle side by side for the pair
+  // loop: two cache lines per neighbour instead of nine (without friction the copy cost more than
+  // it saved: docs/performance.md). Written by kick_drift; valid for the compute_forces() that
+  // follows it (kinematics_fresh_), repacked otherwise.
+  static constexpr std::size_t kKin = has_friction ? 12 : 0;
   std::vector<double> kin_;
   bool kinematics_fresh_ = false;
   std::vector<std::int32_t> id_;

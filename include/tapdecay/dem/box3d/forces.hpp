@@ -20,7 +20,7 @@ ContactSweep BoxScene<Law>::compute_forces(const BaseState& base) {
     build_list();  // may wrap and re-sort the particles
     kinematics_fresh_ = false;
   }
-  if (!kinematics_fresh_)
+  if (has_friction && !kinematics_fresh_)
     box3d_detail::for_chunks(spec_.threads, n, [&](std::size_t, std::size_t b, std::size_t e) {
       pack_kinematics(b, e);
     });
@@ -54,8 +54,17 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::pair_forces(std::size_t begin,
   const NormalContact cp = spec_.law.pair;
   const double mu = spec_.friction;
   // Raw pointers: the compiler cannot otherwise keep them in registers across the stores below.
-  // The particles' kinematics packed side by side (kin_): a neighbour is one or two cache lines.
+  // With friction the particles' kinematics packed side by side (kin_), else the arrays: the
+  // neighbour's x y z vx vy vz (and wx wy wz) at Q(j, 0 .. 2, 4 .. 6, 8 .. 10).
   const double* const K = kin_.data();
+  const double* const SOA[7] = {x_.data(),  y_.data(),  z_.data(), nullptr,
+                                vx_.data(), vy_.data(), vz_.data()};
+  auto Q = [&](std::size_t j, std::size_t c) {
+    if constexpr (has_friction)
+      return K[kKin * j + c];
+    else
+      return SOA[c][j];
+  };
   const std::int32_t* const PJ = pj_.data();
   std::uint8_t* const TOUCH = touch_.data();
   double* const PF = pf_.data();
@@ -67,13 +76,12 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::pair_forces(std::size_t begin,
     double ox = 0.0, oy = 0.0, oz = 0.0, qx = 0.0, qy = 0.0, qz = 0.0;
     // i's own pairs (i is their first particle): its kinematics once, in registers.
     const std::size_t i = ip;
-    const double* const ki = K + kKin * i;
-    const double pxi = ki[0], pyi = ki[1], pzi = ki[2], vxi = ki[4], vyi = ki[5], vzi = ki[6];
+    const double pxi = Q(i, 0), pyi = Q(i, 1), pzi = Q(i, 2), vxi = Q(i, 4), vyi = Q(i, 5),
+                 vzi = Q(i, 6);
     for (std::size_t k = OWNB[ip]; k < static_cast<std::size_t>(OWNB[ip + 1]); ++k) {
       const std::size_t j = PJ[k];
-      const double* const kj = K + kKin * j;
-      double dx = pxi - kj[0], dy = pyi - kj[1];
-      const double dz = pzi - kj[2];
+      double dx = pxi - Q(j, 0), dy = pyi - Q(j, 1);
+      const double dz = pzi - Q(j, 2);
       if (per) box3d_detail::nearest_image(dx, dy, lx, ly, hx, hy);
       const double rr = dx * dx + dy * dy + dz * dz;
       if (rr >= d2) {
@@ -86,13 +94,13 @@ typename BoxScene<Law>::ChunkSweep BoxScene<Law>::pair_forces(std::size_t begin,
       }
       const double dist = std::sqrt(rr), inv = 1.0 / dist, delta = d - dist;
       const double nx = dx * inv, ny = dy * inv, nz = dz * inv;  // from j to i
-      double vx = vxi - kj[4], vy = vyi - kj[5], vz = vzi - kj[6];
+      double vx = vxi - Q(j, 4), vy = vyi - Q(j, 5), vz = vzi - Q(j, 6);
       const double vn = vx * nx + vy * ny + vz * nz;
       const double fn = Law::normal(cp, delta, vn, clip, acc.elastic);
       double fx = fn * nx, fy = fn * ny, fz = fn * nz;
       if constexpr (has_friction) {
         // Velocity of i's contact point relative to j's: v_i - v_j - r (w_i + w_j) x n.
-        const double sx = ki[8] + kj[8], sy = ki[9] + kj[9], sz = ki[10] + kj[10];
+        const double sx = Q(i, 8) + Q(j, 8), sy = Q(i, 9) + Q(j, 9), sz = Q(i, 10) + Q(j, 10);
         vx -= r * (sy * nz - sz * ny), vy -= r * (sz * nx - sx * nz), vz -= r * (sx * ny - sy * nx);
         double* const slot = PF + kSlot * k;
         double* const xi = slot + kXi;

@@ -103,11 +103,15 @@ void BoxScene<Law>::kick_drift(double half_dt, double dt) {
 
 template <class Law>
 void BoxScene<Law>::pack_kinematics(std::size_t begin, std::size_t end) {
-  double* const k = kin_.data();
-  for (std::size_t i = begin; i < end; ++i) {
-    double* const q = k + kKin * i;
-    q[0] = x_[i], q[1] = y_[i], q[2] = z_[i], q[4] = vx_[i], q[5] = vy_[i], q[6] = vz_[i];
-    if constexpr (has_friction) q[8] = wx_[i], q[9] = wy_[i], q[10] = wz_[i];
+  if constexpr (has_friction) {
+    double* const k = kin_.data();
+    for (std::size_t i = begin; i < end; ++i) {
+      double* const q = k + kKin * i;
+      q[0] = x_[i], q[1] = y_[i], q[2] = z_[i], q[4] = vx_[i], q[5] = vy_[i], q[6] = vz_[i];
+      q[8] = wx_[i], q[9] = wy_[i], q[10] = wz_[i];
+    }
+  } else {
+    (void)begin, (void)end;
   }
 }
 
