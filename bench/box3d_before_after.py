@@ -6,7 +6,8 @@ Two workloads:
         saved once (--bed, a data file written by its --data), on 1 and 2 threads;
   fig7  the paper's Fig. 7 scene at full size with friction (cases/fig7_full.toml: 4000 spheres,
         20 d x 20 d, mu = 1 everywhere, 2 threads), relaxation and the start of the tap as the case
-        file sets them, with `tapdecay run`.
+        file sets them, with `tapdecay run` (docs/performance.md ran shorter spans on 1 thread with
+        --set, from bench/results/box3d_before_after_fig7.txt's loop).
 For each, the best of --reps (wall time and CPU time of the process, from its rusage) per build.
 
   /usr/bin/python3 bench/box3d_before_after.py --before /tmp/demperf/before --after build \\
