@@ -12,3 +12,7 @@ target_link_libraries(tapdecay_box3d_throughput PRIVATE tapdecay_app tapdecay_wa
 # The collisional BSR kernel's restitution against eps at 1..8 nodes per particle (docs/bsr.md).
 add_executable(tapdecay_bsr_restitution bsr_restitution.cpp)
 target_link_libraries(tapdecay_bsr_restitution PRIVATE tapdecay_bsr tapdecay_warnings)
+
+# The collisional_eulerian kernel: restitution at d/8-d/32 and the Eq. 17 budget split (docs/bsr.md).
+add_executable(tapdecay_bsr_eulerian_collisional bsr_eulerian_collisional.cpp)
+target_link_libraries(tapdecay_bsr_eulerian_collisional PRIVATE tapdecay_bsr tapdecay_warnings)

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "tapdecay/bsr/collisional.hpp"
+#include "tapdecay/bsr/eulerian_collisional.hpp"
 #include "tapdecay/bsr/registry.hpp"
 #include "tapdecay/core/error.hpp"
 
@@ -106,11 +107,12 @@ std::deque<KernelEntry> builtin_kernels(std::index_sequence<I...>) {
 
 // The registry, the built-in kernels first (the first is the default), in AnyKernel's order, then
 // the collisional kernel (Lagrangian grid only, so not an AnyKernel: the Eulerian solvers visit
-// that list).
+// that list) and collisional_eulerian (Eulerian grid only).
 std::deque<KernelEntry>& registry() {
   static std::deque<KernelEntry> entries = [] {
     auto e = builtin_kernels(std::make_index_sequence<std::variant_size_v<AnyKernel>>{});
     e.push_back(collisional_entry());
+    e.push_back(collisional_eulerian_entry());  // Eulerian grid only
     return e;
   }();
   return entries;

@@ -5,3 +5,5 @@ tapdecay_test(bsr_eulerian_test SOURCES test_eulerian.cpp LIBS tapdecay_bsr LABE
 tapdecay_test(bsr_stress_test SOURCES test_bsr_stress.cpp LIBS tapdecay_bsr LABEL stress)
 tapdecay_test(bsr_guards_test SOURCES test_bsr_guards.cpp LIBS tapdecay_bsr LABEL physics)
 tapdecay_test(bsr_collisional_test SOURCES test_collisional.cpp LIBS tapdecay_bsr LABEL physics)
+tapdecay_test(bsr_eulerian_collisional_test SOURCES test_eulerian_collisional.cpp LIBS tapdecay_bsr LABEL physics)
+tapdecay_test(bsr_eulerian_collisional_protocol_test SOURCES test_eulerian_collisional_protocol.cpp LIBS tapdecay_bsr LABEL long TIMEOUT 1200)

@@ -457,15 +457,16 @@ TEST(Kernels, LatticePressureTendsToTheLongWavePressure) {
 // The registry.
 
 TEST(Kernels, RegistryNamesAndCapabilities) {
-  // collisional (Lagrangian grid only) is registered after the AnyKernel list, which it is not in.
+  // collisional (Lagrangian grid only) and collisional_eulerian (Eulerian grid only) are
+  // registered after the AnyKernel list, which they are not in.
   const std::vector<std::string_view> expected = {"pure_bsr", "density_aware", "smooth",
-                                                  "collisional"};
+                                                  "collisional", "collisional_eulerian"};
   EXPECT_EQ(kernel_names(), expected);
   const Material mat = steel();
   EXPECT_FALSE(kernel_summary("collisional").empty());
   EXPECT_EQ(kernel_parameters("collisional", mat).size(), 8u);
   for (auto name : kernel_names()) {
-    if (name == Collisional::name) continue;
+    if (name == Collisional::name || name == "collisional_eulerian") continue;
     const AnyKernel k = make_kernel(name, mat);
     EXPECT_EQ(kernel_name(k), name);
     EXPECT_FALSE(kernel_summary(name).empty());
@@ -491,7 +492,7 @@ TEST(Kernels, RegistryNamesAndCapabilities) {
   EXPECT_TRUE(c.translation_invariant);
   EXPECT_TRUE(c.dissipative);
   for (auto name : kernel_names()) {
-    if (name == Collisional::name) continue;
+    if (name == Collisional::name || name == "collisional_eulerian") continue;
     EXPECT_FALSE(capabilities(make_kernel(name, steel(1.0, 1.0))).dissipative) << name;
   }
   // Defaults from the material.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "tapdecay/bsr/eulerian.hpp"
 #include "tapdecay/bsr/kernels.hpp"
@@ -446,5 +447,19 @@ std::vector<double> EulerianColumn<K>::absolute_tolerances(double atol_rho, doub
   }
   return a;
 }
+
+// The column type a kernel runs on the Eulerian grid: EulerianColumn<K>, or a kernel's own
+// (eulerian_collisional.hpp specialises it for collisional_eulerian), and how EulerianModel makes
+// it and its base (particles: the number of particles of the column).
+template <class K>
+struct EulerianColumnOf {
+  using type = EulerianColumn<K>;
+  static WallKernel wall(const Material& m, const KernelOverrides& o) {
+    return make_wall_kernel(m, o);
+  }
+  static type make(const K& k, WallKernel wall, EulerianGrid g, double gravity, std::size_t) {
+    return type(k, std::move(wall), g, gravity);
+  }
+};
 
 }  // namespace tapdecay::bsr

@@ -36,7 +36,7 @@ double onset_density(const K& k, const Material& mat) {
 // L(h) times its mean density (docs/bsr.md, "The lattice sum"); 1 for pair kernels.
 template <class K>
 double lattice_factor(const K& k, double h) {
-  if constexpr (K::kind == KernelKind::density) {
+  if constexpr (requires { requires K::kind == KernelKind::density; }) {
     double sum = k.weight(0.0);
     for (int j = 1; j * h < k.capabilities().radius; ++j) sum += 2.0 * k.weight(j * h);
     return h * sum;
@@ -170,11 +170,19 @@ inline double automatic_grid_height(const BsrSettings& s, const Material& mat,
 // The Eulerian finite-volume discretisation in the protocol's terms.
 template <class K>
 class EulerianModel {
+  // A column with one density field per particle (collisional_eulerian) lays out its cells itself.
+  static constexpr bool multi_field =
+      requires(const typename EulerianColumnOf<K>::type& c, std::span<const double> y) {
+    c.density(y, std::size_t{0});
+  };
+
  public:
   EulerianModel(const K& kernel, const BsrSettings& s, const Material& mat,
                 const core::Waveform& tap)
-      : col_(kernel, make_wall_kernel(mat, s.wall_overrides), grid(s, mat, tap), s.gravity),
-        wall_(make_wall_kernel(mat, s.wall_overrides)),
+      : col_(EulerianColumnOf<K>::make(kernel, EulerianColumnOf<K>::wall(mat, s.wall_overrides),
+                                       grid(s, mat, tap), s.gravity,
+                                       static_cast<std::size_t>(s.n_particles))),
+        wall_(EulerianColumnOf<K>::wall(mat, s.wall_overrides)),
         mass_(mat.mass * s.n_particles),
         rho_c_(onset_density(kernel, mat)),
         length_(s.n_particles * mat.diameter),
@@ -197,6 +205,10 @@ class EulerianModel {
   std::vector<double> initial_state() const {
     std::vector<double> y(size(), 0.0);
     const double dz = col_.cell_width(), bottom = mirror_ ? 0.0 : wall_.support();
+    if constexpr (multi_field) {  // one field per particle (eulerian_collisional.hpp)
+      col_.fill(y, bottom, fill_);
+      return y;
+    }
     const double top = bottom + mass_ / fill_;
     for (std::size_t k = 0; k < col_.cells(); ++k) {
       const double a = std::max(static_cast<double>(k) * dz, bottom);
@@ -297,13 +309,17 @@ class EulerianModel {
   double power(BaseMotion b, std::span<const double> y) const { return col_.power(frame(b), y); }
   double grid_top() const { return col_.height(); }
   // Cell densities, kg/m, and (vacuum-safe) velocities, m/s.
-  std::vector<double> profile(std::span<const double> y) const { return every_other(y, 0); }
+  std::vector<double> profile(std::span<const double> y) const {
+    if constexpr (multi_field) return col_.densities(y);
+    return every_other(y, 0);
+  }
   std::vector<double> velocity_profile(std::span<const double> y) const {
     std::vector<double> u(col_.cells());
     for (std::size_t k = 0; k < u.size(); ++k) u[k] = col_.velocity(y, k);
     return u;
   }
   void set_uniform_velocity(std::vector<double>& y, double v) const {
+    if constexpr (multi_field) return col_.set_uniform_velocity(y, v);
     for (std::size_t k = 0; k < col_.cells(); ++k) y[2 * k + 1] = y[2 * k] * v;  // q = rho u
   }
   double cell_width() const { return col_.cell_width(); }
@@ -323,21 +339,23 @@ class EulerianModel {
   // Where the material of the lowest (highest) occupied cell ends, packed against its neighbour
   // at the neighbour's density (the interface reconstruction of eulerian.hpp, "The base").
   double bottom(std::span<const double> y) const {
+    if constexpr (multi_field) return col_.lowest_surface(y);
     const double dz = col_.cell_width(), floor = 1e-3 * fill_;
     for (std::size_t k = 0; k < col_.cells(); ++k) {
-      const double r = y[2 * k];
+      const double r = rho(y, k);
       if (r <= floor) continue;
-      const double next = k + 1 < col_.cells() ? y[2 * k + 2] : 0.0;
+      const double next = k + 1 < col_.cells() ? rho(y, k + 1) : 0.0;
       return static_cast<double>(k + 1) * dz - dz * r / std::max(r, next);
     }
     return 0.0;
   }
   double top(std::span<const double> y) const {
+    if constexpr (multi_field) return col_.highest_surface(y);
     const double dz = col_.cell_width(), floor = 1e-3 * fill_;
     for (std::size_t k = col_.cells(); k-- > 0;) {
-      const double r = y[2 * k];
+      const double r = rho(y, k);
       if (r <= floor) continue;
-      const double below = k > 0 ? y[2 * k - 2] : 0.0;
+      const double below = k > 0 ? rho(y, k - 1) : 0.0;
       return static_cast<double>(k) * dz + dz * r / std::max(r, below);
     }
     return 0.0;
@@ -358,16 +376,22 @@ class EulerianModel {
   // is left for CVODE to refuse.
   void boost(std::vector<double>& y, double dv) const {
     const double roundoff = 1e-6 * col_.grid().vacuum_density;
+    if constexpr (multi_field) return col_.boost(y, dv, roundoff);
     for (std::size_t k = 0; k < col_.cells(); ++k) {
       if (y[2 * k] < 0.0 && y[2 * k] > -roundoff) y[2 * k] = y[2 * k + 1] = 0.0;
       y[2 * k + 1] += y[2 * k] * dv;
     }
   }
+  // The cell's density: y[2 k], or the sum of a multi-field column's fields.
+  double rho(std::span<const double> y, std::size_t k) const {
+    if constexpr (multi_field) return col_.density(y, k);
+    return y[2 * k];
+  }
   struct Flight {
     bool active = false;
     double start = 0.0, position = 0.0, velocity = 0.0;  // t0, X(t0), V(t0)
   };
-  EulerianColumn<K> col_;
+  typename EulerianColumnOf<K>::type col_;
   WallKernel wall_;
   double mass_, rho_c_, length_, g_, fill_ = 0.0, reach_ = 0.0;
   bool mirror_ = false, follow_flight_ = false;
