@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "energy_drift.hpp"
 #include "tapdecay/bsr/collisional.hpp"
 #include "tapdecay/bsr/cvode.hpp"
 #include "tapdecay/bsr/kernels.hpp"
@@ -197,15 +198,7 @@ TEST(Collisional, EnergyIsConservedAtRestitutionOne) {
     s.cvode.atol = 1e-14;
     const BsrResult r = run_bsr(s, steel(1.0), core::HalfSine(30.0, (nodes == 1 ? 0.2 : 1.0) * kD));
     const double t_tap = 1.0 / 60.0;
-    double e_ref = NAN, drift = 0.0, v_last = 0.0;
-    int landings = 0;  // the centre of mass turning from falling to rising
-    for (const BsrSample& x : r.series) {
-      if (x.time <= t_tap) continue;
-      if (std::isnan(e_ref)) e_ref = x.energy;
-      drift = std::max(drift, std::abs(x.energy - e_ref));
-      if (v_last < 0.0 && x.v_cm > 0.0) ++landings;
-      v_last = x.v_cm;
-    }
+    const auto [drift, landings] = test::energy_drift_after(r, t_tap);
     std::printf(
         "[collisional] eps = 1, %d nodes: max |E - E(t_tap)| = %.3e E0 over %d landings, "
         "Eq. 17 residual %.2e E0\n",

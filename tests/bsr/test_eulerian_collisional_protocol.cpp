@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "energy_drift.hpp"
 #include "tapdecay/bsr/run.hpp"
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/core/tap.hpp"
@@ -39,15 +40,7 @@ TEST(CollisionalEulerian, ConservesEnergyAtEpsOneOverFiveLandings) {
     const Material m{sphere_mass(kD, 7850.0), kD, 1.0, 1.0, 1e-5};
     const BsrResult r = run_bsr(s, m, core::HalfSine(30.0, 0.2 * kD));
     const double t_tap = 1.0 / 60.0;
-    double e_ref = NAN, drift = 0.0, v_last = 0.0;
-    int landings = 0;  // the centre of mass turning from falling to rising
-    for (const BsrSample& x : r.series) {
-      if (x.time <= t_tap) continue;
-      if (std::isnan(e_ref)) e_ref = x.energy;
-      drift = std::max(drift, std::abs(x.energy - e_ref));
-      if (v_last < 0.0 && x.v_cm > 0.0) ++landings;
-      v_last = x.v_cm;
-    }
+    const auto [drift, landings] = test::energy_drift_after(r, t_tap);
     std::printf(
         "[collisional_eulerian] eps = 1, N = %d, d/8: drift %.3e E0 over %d landings, Eq. 17 "
         "residual %.2e E0, H = %.6f N d, mass lost %.1e\n",

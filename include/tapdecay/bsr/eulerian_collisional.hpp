@@ -234,12 +234,7 @@ class CollisionalEulerianColumn {
 
  private:
   static EulerianGrid valid(EulerianGrid g, std::size_t particles) {
-    std::vector<std::string> p;
-    if (g.cells < 3) p.push_back("eulerian grid: at least 3 cells needed");
-    if (!(std::isfinite(g.height) && g.height > 0.0))
-      p.push_back("eulerian grid: height must be finite and > 0");
-    if (!(std::isfinite(g.vacuum_density) && g.vacuum_density > 0.0))
-      p.push_back("eulerian grid: vacuum_density must be finite and > 0");
+    std::vector<std::string> p = eulerian_detail::grid_problems(g);
     if (particles < 1) p.push_back("collisional_eulerian: at least one particle");
     if (g.base != BaseTreatment::wall_kernel)
       p.push_back("bsr.base = mirror: collisional_eulerian has its own base contact");
@@ -247,8 +242,7 @@ class CollisionalEulerianColumn {
     return g;
   }
   double safe_velocity(double rho, double q) const {
-    if (rho >= rho_vac_) return q / rho;
-    return rho > 0.0 ? q * rho / (rho_vac_ * rho_vac_) : 0.0;
+    return eulerian_detail::vacuum_safe_velocity(rho, q, rho_vac_);
   }
   bool admissible(std::span<const double> y) const {
     for (std::size_t i = 0; i < y.size(); ++i)
@@ -264,9 +258,9 @@ class CollisionalEulerianColumn {
   }
   void velocities(std::span<const double> y) const {
     for (std::size_t j = 0; j < n_ * np_; ++j) {
-      const double rho = y[2 * j], r = rho / rho_vac_;
+      const double rho = y[2 * j];
       u_[j] = safe_velocity(rho, y[2 * j + 1]);
-      phi_[j] = rho >= rho_vac_ ? 1.0 : (rho > 0.0 ? r * r : 0.0);
+      phi_[j] = eulerian_detail::vacuum_weight(rho, rho_vac_);
     }
   }
   // Z_p, V_p, m_p and the net contact force on every particle (after velocities()).

@@ -22,13 +22,32 @@ inline double minmod(double a, double b) {
   return 0.0;
 }
 
-inline EulerianGrid validated(EulerianGrid g) {
+// What is wrong with a grid, for every Eulerian column (a kernel's own column adds its checks).
+inline std::vector<std::string> grid_problems(const EulerianGrid& g) {
   std::vector<std::string> p;
   if (g.cells < 3) p.push_back("eulerian grid: at least 3 cells needed");
   if (!(std::isfinite(g.height) && g.height > 0.0))
     p.push_back("eulerian grid: height must be finite and > 0");
   if (!(std::isfinite(g.vacuum_density) && g.vacuum_density > 0.0))
     p.push_back("eulerian grid: vacuum_density must be finite and > 0");
+  return p;
+}
+
+// The cell velocity with the vacuum floor (eulerian.hpp, "Vacuum"): q/rho at rho >= rho_vac,
+// q rho/rho_vac^2 below, 0 at rho <= 0; never a division by zero.
+inline double vacuum_safe_velocity(double rho, double q, double rho_vac) {
+  if (rho >= rho_vac) return q / rho;
+  return rho > 0.0 ? q * rho / (rho_vac * rho_vac) : 0.0;
+}
+
+// phi = min(1, max(rho, 0)/rho_vac)^2, the weight of a cell's pair interactions (eulerian.hpp).
+inline double vacuum_weight(double rho, double rho_vac) {
+  const double r = rho / rho_vac;
+  return rho >= rho_vac ? 1.0 : (rho > 0.0 ? r * r : 0.0);
+}
+
+inline EulerianGrid validated(EulerianGrid g) {
+  const std::vector<std::string> p = grid_problems(g);
   if (!p.empty()) throw InputError(p);
   return g;
 }
@@ -69,17 +88,14 @@ EulerianColumn<K>::EulerianColumn(K kernel, WallKernel wall, EulerianGrid grid, 
 
 template <class K>
 double EulerianColumn<K>::velocity(std::span<const double> y, std::size_t k) const {
-  const double rho = y[2 * k], q = y[2 * k + 1];
-  if (rho >= rho_vac_) return q / rho;
-  return rho > 0.0 ? q * rho / (rho_vac_ * rho_vac_) : 0.0;
+  return eulerian_detail::vacuum_safe_velocity(y[2 * k], y[2 * k + 1], rho_vac_);
 }
 
 template <class K>
 void EulerianColumn<K>::velocities(std::span<const double> y) const {
   for (std::size_t k = 0; k < n_; ++k) {
     u_[k] = velocity(y, k);
-    const double rho = y[2 * k], r = rho / rho_vac_;
-    phi_[k] = rho >= rho_vac_ ? 1.0 : (rho > 0.0 ? r * r : 0.0);
+    phi_[k] = eulerian_detail::vacuum_weight(y[2 * k], rho_vac_);
   }
 }
 
