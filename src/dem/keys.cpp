@@ -59,6 +59,11 @@ std::vector<KeySpec> integrator_keys() {
                "run time)."),
       bool_key("integrator.skip_free_flight", true,
                "Jump exactly over contact-free intervals (exact ballistic flight)."),
+      bool_key("integrator.flight_jump", false,
+               "slot2d, box3d: jump over the tap's intervals in which every contact is open (the "
+               "whole bed in ballistic flight, docs/performance.md) to one step before the next "
+               "contact; exact up to round-off, which moves the chaotic bed's results (so off by "
+               "default). Needs integrator.skip_free_flight."),
       bool_key("integrator.allow_unstable", false,
                "Run even if dt exceeds the stability limit of the contact stiffness (for tests)."),
       real_key("integrator.max_overlap_fraction", 0.5, 0.0, 2.0, true, false, "",

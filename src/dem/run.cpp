@@ -78,6 +78,7 @@ void read_box(const core::Case& c, DemParameters& p) {
   b.threads = threads > 0 ? static_cast<int>(threads) : omp_get_num_procs();
   b.seed = static_cast<std::uint64_t>(c.integer("packing.seed"));
   b.relax_damping = c.real("packing.relax_damping");
+  b.flight_jump = c.boolean("integrator.flight_jump");
   std::vector<std::string> problems;
   if (b.periodic && p.scene_type == "slot2d")
     problems.push_back(

@@ -3,6 +3,7 @@ tapdecay_test(dem_column_test SOURCES test_column.cpp LIBS tapdecay_dem LABEL ph
 tapdecay_test(dem_stress_test SOURCES test_stress.cpp LIBS tapdecay_dem LABEL stress TIMEOUT 1200)
 tapdecay_test(dem_event_driven_test SOURCES test_event_driven.cpp LIBS tapdecay_dem LABEL physics TIMEOUT 600)
 tapdecay_test(dem_box3d_test SOURCES test_box3d.cpp LIBS tapdecay_dem LABEL physics TIMEOUT 600)
+tapdecay_test(dem_box3d_flight_test SOURCES test_box3d_flight.cpp LIBS tapdecay_dem LABEL physics TIMEOUT 300)
 tapdecay_test(dem_friction_test SOURCES test_friction.cpp LIBS tapdecay_dem LABEL physics)
 tapdecay_test(dem_contact_law_test SOURCES test_contact_law.cpp LIBS tapdecay_dem LABEL physics)
 tapdecay_test(dem_checkpoint_test SOURCES test_checkpoint.cpp LIBS tapdecay_dem LABEL unit TIMEOUT 120)

@@ -26,6 +26,7 @@
 #include <type_traits>
 
 #include "tapdecay/core/physics.hpp"
+#include "tapdecay/core/protocol.hpp"
 #include "tapdecay/core/snapshot.hpp"
 #include "tapdecay/dem/box3d/chunks.hpp"
 #include "tapdecay/dem/contact.hpp"
@@ -50,6 +51,9 @@ struct BoxSpec {
   std::uint64_t seed = 1;      // random deposition
   double relax_damping = 0.0;  // 1/s, viscous drag on every particle during the relaxation only
   double lattice_gap = 0.1;    // deposition lattice spacing is (1 + gap) d
+  // Jump over the tap's intervals with every contact open (the whole bed in ballistic flight,
+  // box3d/flight.hpp) instead of stepping through them: exact but for round-off, so off by default.
+  bool flight_jump = false;
 };
 
 // The footprint holds one column only (L1, L2 < 2d, walls): particles are stacked exactly as in
@@ -70,7 +74,7 @@ inline void nearest_image(double& dx, double& dy, double lx, double ly, double h
 template <class Law>
 class BoxScene {
  public:
-  static constexpr bool supports_free_flight = false;
+  static constexpr bool supports_free_flight = true;
   static constexpr bool has_friction = Law::has_history;
   // Walls a particle can touch, each with its own history: base, x = 0, x = L1, y = 0, y = L2.
   static constexpr int kWalls = 5;
@@ -139,6 +143,27 @@ class BoxScene {
   // Number of pair contacts holding a non-zero tangential spring.
   int pairs_with_history() const;
 
+  // Exact free flight of the whole bed (box3d/flight.hpp; engine.hpp plans the jump). With every
+  // contact open each particle flies on its own parabola under the same gravity, so pair
+  // separations change linearly and the walls and the base are met at closed-form times.
+  bool flight_jump() const { return spec_.flight_jump; }
+  // A lower bound, within round-off exact, of the time to the next contact with the base at rest
+  // at base_position (pairs: the exact linear hit of each listed pair, the skin left for the
+  // others); +inf if none ever.
+  double time_to_next_contact(double base_position) const;
+  // The lowest particle bottom after a flight of tau, and the lowest v_z then: together they bound
+  // every particle's gap to a moving base from below (engine.hpp clear_of_base).
+  double lowest_bottom(double tau) const;
+  double lowest_velocity(double tau) const;
+  // Ballistic motion of every particle for tau (what velocity-Verlet does step by step under
+  // gravity alone, exactly), then a new neighbour list.
+  void advance_ballistic(double tau);
+  // A sample's box observables after a flight of tau from the current state: the temperatures
+  // (a flight does not change them), the packing fraction and profile, and with trajectories the
+  // lateral state by id.
+  void flight_observables(double tau, core::Sample& smp, std::vector<double>& profile,
+                          bool trajectories) const;
+
   // A checkpoint's state (box3d/checkpoint.hpp): restore() into a scene built from the same spec.
   void save(core::Snapshot& s) const;
   void restore(const core::Snapshot& s);
@@ -166,6 +191,11 @@ class BoxScene {
   void list_incoming();
   void sort_by_cell();
   void cell_grid();
+  // Flight (flight.hpp).
+  double time_to_pair_contact() const;
+  double time_to_side_wall() const;
+  void profile_of(const std::vector<double>& z, std::vector<double>& phi) const;
+  double packing_fraction_of(const std::vector<double>& z) const;
   int cell_of(double x, double y, double z) const;
   // Force loop (forces.hpp, walls.hpp).
   void pack_kinematics(std::size_t begin, std::size_t end);
@@ -216,7 +246,8 @@ class BoxScene {
   std::int64_t builds_ = 0;
   mutable std::vector<double> z_by_id_, v_by_id_;
   mutable Lateral lateral_by_id_;
-  std::vector<double> partial_;  // per-chunk partial sums
+  mutable std::vector<double> flight_z_;  // positions inside a flight (flight_observables)
+  std::vector<double> partial_;           // per-chunk partial sums
 };
 
 // The two scenes of the default law: without and with friction (some mu > 0). Compiled once

@@ -6,6 +6,7 @@
 #include "tapdecay/dem/box3d.hpp"
 #include "tapdecay/dem/box3d/broad_phase.hpp"
 #include "tapdecay/dem/box3d/checkpoint.hpp"
+#include "tapdecay/dem/box3d/flight.hpp"
 #include "tapdecay/dem/box3d/forces.hpp"
 #include "tapdecay/dem/box3d/packing.hpp"
 #include "tapdecay/dem/box3d/state.hpp"

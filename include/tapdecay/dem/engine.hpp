@@ -131,7 +131,7 @@ class DemEngine {
   bool advance(core::Advance& a) {
     if (step_index_ >= max_step_) return false;
     if constexpr (Scene::supports_free_flight)
-      if (p_.skip_free_flight && c_.active == 0) {
+      if (p_.skip_free_flight && c_.active == 0 && flight_jumps()) {
         // Before each flight the guard looks too: a column's steps are few where it flies.
         if (!look()) return false;
         if (plan_jump(a)) return true;
@@ -217,6 +217,11 @@ class DemEngine {
       smp.z = &flight_z_;
       smp.v = &flight_v_;
     }
+    // Multi-column scenes: temperatures, packing and the lateral state after the flight so far.
+    if constexpr (requires(const Scene& x, core::Sample& m, std::vector<double>& b) {
+                    x.flight_observables(0.0, m, b, false);
+                  })
+      s_.flight_observables(tau, smp, profile_, p_.trajectories);
   }
 
   // Checkpoints (core::CheckpointableEngine): the loop's sums, counters and the jump planner's
@@ -308,6 +313,14 @@ class DemEngine {
     const double m = s_.mass();
     return {0.5 * m * sum_v2 - rest_kinetic_, m * s_.gravity() * (sum_z - rest_sum_z_),
             elastic - rest_elastic_};
+  }
+
+  // Scenes whose jump is a choice of the case (box3d.hpp: it moves results at round-off).
+  bool flight_jumps() const {
+    if constexpr (requires(const Scene& x) { x.flight_jump(); })
+      return s_.flight_jump();
+    else
+      return true;
   }
 
   ContactSweep step(const BaseState& base_next) {

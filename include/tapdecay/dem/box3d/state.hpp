@@ -277,9 +277,14 @@ void BoxScene<Law>::temperatures(double& t_x, double& t_y, double& t_z) const {
 
 template <class Law>
 double BoxScene<Law>::packing_fraction() const {
+  return packing_fraction_of(z_);
+}
+
+template <class Law>
+double BoxScene<Law>::packing_fraction_of(const std::vector<double>& heights) const {
   double sz = 0.0;
-  for (double z : z_) sz += z;
-  const double n = static_cast<double>(z_.size()),
+  for (double z : heights) sz += z;
+  const double n = static_cast<double>(heights.size()),
                vp = std::numbers::pi * diameter_ * diameter_ * diameter_ / 6.0;
   return n * vp / (spec_.width_x * spec_.width_y * 2.0 * sz / n);
 }
@@ -294,12 +299,17 @@ int BoxScene<Law>::profile_bins() const {
 
 template <class Law>
 void BoxScene<Law>::packing_profile(std::vector<double>& phi) const {
+  profile_of(z_, phi);
+}
+
+template <class Law>
+void BoxScene<Law>::profile_of(const std::vector<double>& z, std::vector<double>& phi) const {
   const int bins = profile_bins();
   phi.assign(bins, 0.0);
   const double r = radius_, h = diameter_, slab = spec_.width_x * spec_.width_y * h;
   // Volume of the sphere of centre zc between a and b: pi [r^2 (b - a) - ((b - zc)^3 - (a -
   // zc)^3)/3].
-  for (double zc : z_) {
+  for (double zc : z) {
     const int lo = std::max(0, static_cast<int>(std::floor((zc - r) / h)));
     const int hi = std::min(bins - 1, static_cast<int>(std::floor((zc + r) / h)));
     for (int k = lo; k <= hi; ++k) {
