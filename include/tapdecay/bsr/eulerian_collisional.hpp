@@ -23,6 +23,7 @@
 // centre of mass then obeys the DEM's equation of motion with the one-sided dashpot, and E(t)
 // changes only by the dashpots and the base's work: restitution e(beta) = eps at any cell width.
 // MUSCL makes dZ_p/dt = V_p hold to O(dz^2) only (its residual is measured in docs/bsr.md).
+// What keeps the mass off the grid's bottom face over many landings is reproject() below.
 //
 // The Jacobian: the force on field p depends on every cell of fields p and p +- 1 (about 3 n cells
 // for n cells per d); that is the band CVODE gets.
@@ -63,6 +64,7 @@ class CollisionalEulerianColumn {
         slope_u_(n_ * np_),
         mass_flux_(n_ + 1),
         mom_flux_(n_ + 1),
+        hat_(n_),
         z_(np_),
         v_(np_),
         m_(np_),
@@ -232,7 +234,65 @@ class CollisionalEulerianColumn {
   }
   std::string last_failure() const { return failure_; }
 
+  // The rigid-body re-projection (docs/bsr.md, "Keeping the smeared tail off the grid's bottom"):
+  // the upwind flux adds about one dz^2 to a moving field's variance per cell it crosses, and the
+  // smeared tail ahead of a body that lands again and again reaches the grid's bottom face, where
+  // dZ_p/dt = V_p fails. A field's profile does not enter its dynamics (the contact forces depend
+  // on Z_p and V_p only, the force per unit mass is uniform), so once the variance of field p
+  // exceeds that of its rigid-body profile (density m_p/d over [Z_p - d/2, Z_p + d/2], cell
+  // averages) by spread_limit dz^2, the field is replaced by that profile with q = rho P_p/m_p:
+  // m_p, Z_p (cell-centre moments, as total_mass and energies) and P_p are unchanged to
+  // round-off, and so is E, up to the field's internal kinetic energy sum rho (u - V_p)^2 dz/2,
+  // which is zero for the uniform velocity the fields keep. A field whose profile would leave the
+  // grid is left as it is. Returns the number of fields re-projected (CVODE must then restart).
+  static constexpr double spread_limit = 1.0;  // in dz^2
+  std::size_t reproject(std::vector<double>& y) const {
+    std::size_t changed = 0;
+    const double d = k_.parameters().diameter;
+    for (std::size_t p = 0; p < np_; ++p) {
+      double m = 0.0, mz = 0.0, q = 0.0;  // sums over the cells (times dz: mass, moment, P_p)
+      for (std::size_t k = 0; k < n_; ++k) {
+        const std::size_t i = at(k, p);
+        m += y[i], mz += y[i] * center(k), q += y[i + 1];
+      }
+      if (!(m > 0.0)) continue;
+      const double z = mz / m;
+      if (z - 0.5 * d - dz_ < 0.0 || z + 0.5 * d + dz_ > grid_.height) continue;
+      // The top-hat's lower end a such that its cell-centre moment is z: exact at the first pass
+      // when d is a whole number of cells (the two end cells' errors cancel), corrected otherwise.
+      double a = z - 0.5 * d, c = top_hat(a, d, m);
+      for (int it = 0; it < 3 && c != z; ++it) a += z - c, c = top_hat(a, d, m);
+      auto variance = [&](auto rho) {
+        double s = 0.0;
+        for (std::size_t k = 0; k < n_; ++k) s += rho(k) * (center(k) - z) * (center(k) - z);
+        return s / m;
+      };
+      const double excess = variance([&](std::size_t k) { return y[at(k, p)]; }) -
+                            variance([&](std::size_t k) { return hat_[k]; });
+      if (!(excess > spread_limit * dz_ * dz_)) continue;
+      const double v = q / m;  // P_p / m_p
+      for (std::size_t k = 0; k < n_; ++k) {
+        const std::size_t i = at(k, p);
+        y[i] = hat_[k], y[i + 1] = hat_[k] * v;
+      }
+      ++changed;
+    }
+    return changed;
+  }
+
  private:
+  // hat_ = the cell averages of a body of length d over [a, a + d] whose cells sum to m (m dz its
+  // mass); returns their cell-centre moment.
+  double top_hat(double a, double d, double m) const {
+    double mz = 0.0, mass = 0.0;
+    for (std::size_t k = 0; k < n_; ++k) {
+      const double lo = std::max(static_cast<double>(k) * dz_, a);
+      const double hi = std::min(static_cast<double>(k + 1) * dz_, a + d);
+      hat_[k] = hi > lo ? m * (hi - lo) / d : 0.0;
+      mass += hat_[k], mz += hat_[k] * center(k);
+    }
+    return mz / mass;
+  }
   static EulerianGrid valid(EulerianGrid g, std::size_t particles) {
     std::vector<std::string> p = eulerian_detail::grid_problems(g);
     if (particles < 1) p.push_back("collisional_eulerian: at least one particle");
@@ -331,8 +391,8 @@ class CollisionalEulerianColumn {
   EulerianGrid grid_;
   std::size_t n_, np_;
   double dz_, g_, rho_vac_, base_surface_;
-  mutable std::vector<double> u_, phi_, slope_rho_, slope_u_, mass_flux_, mom_flux_, z_, v_, m_,
-      force_;
+  mutable std::vector<double> u_, phi_, slope_rho_, slope_u_, mass_flux_, mom_flux_, hat_, z_, v_,
+      m_, force_;
   mutable std::string failure_;
 };
 

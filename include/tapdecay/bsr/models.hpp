@@ -270,23 +270,17 @@ class EulerianModel {
   // the height in the grid where the flight left it (at rest in the grid during every contact, so
   // the base's work stays consistent with its energy). Positions stay continuous; only the
   // frame's velocity jumps (a Galilean boost of the momenta). Returns true when the frame
-  // changed (CVODE must restart).
+  // changed or a field was re-projected (CVODE must restart): a column of rigid fields
+  // (collisional_eulerian) re-projects the fields the upwind flux has smeared
+  // (eulerian_collisional.hpp, reproject()).
   bool update_frame(BaseMotion b, std::vector<double>& y) const {
-    if (!follow_flight_) return false;
-    const GridFrame f = frame(b);
-    const double gap = bottom(y) - f.wall - wall_.support(), dz = col_.cell_width();
-    if (!flight_.active) {
-      const double v = col_.momentum(y) / col_.total_mass(y);  // relative to the base
-      if (!(gap > 2.0 * dz && v > 0.0)) return false;
-      flight_ = {true, b.time, f.position, f.velocity + v};
-      boost(y, f.velocity - flight_.velocity);
-      return true;
+    const bool switched = switch_frame(b, y);
+    if constexpr (requires { col_.reproject(y); }) {
+      const std::size_t c = col_.reproject(y);
+      if (c > 0) boost(y, 0.0);  // the restart's round-off below zero (boost())
+      return c > 0 || switched;
     }
-    if (gap > dz) return false;
-    wall_offset_ = f.wall;
-    flight_.active = false;
-    boost(y, f.velocity - b.velocity);
-    return true;
+    return switched;
   }
   // In flight, the column is at rest in the grid and CVODE's steps grow long: a step must end
   // before the base, moving in the grid, comes within a cell of the support (scanned in steps of
@@ -337,6 +331,24 @@ class EulerianModel {
   double cell_width() const { return col_.cell_width(); }
 
  private:
+  // The flight frame's switches (update_frame above).
+  bool switch_frame(BaseMotion b, std::vector<double>& y) const {
+    if (!follow_flight_) return false;
+    const GridFrame f = frame(b);
+    const double gap = bottom(y) - f.wall - wall_.support(), dz = col_.cell_width();
+    if (!flight_.active) {
+      const double v = col_.momentum(y) / col_.total_mass(y);  // relative to the base
+      if (!(gap > 2.0 * dz && v > 0.0)) return false;
+      flight_ = {true, b.time, f.position, f.velocity + v};
+      boost(y, f.velocity - flight_.velocity);
+      return true;
+    }
+    if (gap > dz) return false;
+    wall_offset_ = f.wall;
+    flight_.active = false;
+    boost(y, f.velocity - b.velocity);
+    return true;
+  }
   static EulerianGrid grid(const BsrSettings& s, const Material& mat, const core::Waveform& tap) {
     EulerianGrid g;
     g.height = s.grid_height > 0 ? s.grid_height : automatic_grid_height(s, mat, tap);
