@@ -28,12 +28,13 @@ Method parse_method(std::string_view name) {
   if (name == "bdf_band") return Method::bdf_band;
   if (name == "bdf_gmres") return Method::bdf_gmres;
   if (name == "adams") return Method::adams;
+  if (name == "verlet") return Method::verlet;
   throw std::invalid_argument("unknown CVODE method '" + std::string(name) +
-                              "' (expected bdf_band, bdf_gmres or adams)");
+                              "' (expected bdf_band, bdf_gmres, adams or verlet)");
 }
 
 std::vector<std::string> method_names() {
-  return {"bdf_band", "bdf_gmres", "adams"};
+  return {"bdf_band", "bdf_gmres", "adams", "verlet"};
 }
 
 std::string to_string(Method method) {
@@ -44,6 +45,8 @@ std::string to_string(Method method) {
       return "bdf_gmres";
     case Method::adams:
       return "adams";
+    case Method::verlet:
+      return "verlet";
   }
   return "unknown";
 }
@@ -118,6 +121,7 @@ struct Cvode::Impl {
   bool configured = false;   // options, tolerances and solvers attached (retried if they failed)
   bool rhs_fatal = false;    // the rhs returned < 0 (or threw) during the current call
   bool stop_time_pending = false;  // a stop time was set that CVODE has not reached (and cleared)
+  bool at_root = false;            // the last call returned CV_ROOT_RETURN
   double t_current = 0.0;
   long rhs_recoverable = 0;
   long worst_component = -1;  // find_worst_component()
@@ -134,6 +138,7 @@ struct Cvode::Impl {
 
   void begin_call() {
     worst_component = -1;
+    at_root = false;
     rhs_fatal = false;
     rhs_reason.clear();
     cvode_message.clear();
@@ -200,6 +205,18 @@ struct Cvode::Impl {
     }
   }
 
+  static int root_trampoline(sunrealtype t, N_Vector y, sunrealtype* g, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    try {
+      self->opt.roots(t, std::span<const double>(vec_data(y), self->n),
+                      std::span<double>(g, static_cast<std::size_t>(self->opt.root_count)));
+      return 0;
+    } catch (...) {
+      self->rhs_exception = std::current_exception();
+      return -1;
+    }
+  }
+
   static void error_handler(int error_code, const char* module, const char* function, char* msg,
                             void* user_data) {
     auto* self = static_cast<Impl*>(user_data);
@@ -226,6 +243,10 @@ struct Cvode::Impl {
     if (opt.max_step > 0) check(CVodeSetMaxStep(m, opt.max_step), "CVodeSetMaxStep");
     if (opt.initial_step != 0) check(CVodeSetInitStep(m, opt.initial_step), "CVodeSetInitStep");
     if (constraints) check(CVodeSetConstraints(m, constraints.get()), "CVodeSetConstraints");
+    if (opt.root_count > 0) {
+      check(CVodeRootInit(m, opt.root_count, &Impl::root_trampoline), "CVodeRootInit");
+      check(CVodeSetNoInactiveRootWarn(m), "CVodeSetNoInactiveRootWarn");
+    }
     switch (opt.method) {
       case Method::bdf_band:
         check(CVodeSetLinearSolver(m, linsol.get(), matrix.get()), "CVodeSetLinearSolver",
@@ -240,6 +261,8 @@ struct Cvode::Impl {
       case Method::adams:
         check(CVodeSetNonlinearSolver(m, nonlinsol.get()), "CVodeSetNonlinearSolver");
         break;
+      case Method::verlet:
+        break;  // refused by the constructor
     }
   }
 
@@ -274,6 +297,7 @@ struct Cvode::Impl {
     sunrealtype t_reached = t_current;
     const int flag = CVode(mem.get(), t_target, y.get(), &t_reached, task);
     if (flag == CV_TSTOP_RETURN) stop_time_pending = false;  // CVODE clears it when reached
+    at_root = flag == CV_ROOT_RETURN;
     if (flag < 0) {
       t_current = t_reached;
       find_worst_component();
@@ -281,7 +305,7 @@ struct Cvode::Impl {
     }
     t_current = t_reached;
     if (rhs_exception) std::rethrow_exception(std::exchange(rhs_exception, nullptr));
-    if (task == CV_NORMAL) {
+    if (task == CV_NORMAL && !at_root) {
       // CV_NORMAL interpolates back from CVODE's internal time, which is at or past t_target. If it
       // is not (the step size underflowed: t + h == t, which CVODE only warns about), the returned
       // state belongs to an earlier time: refuse it instead of passing it on.
@@ -332,6 +356,10 @@ Cvode::Cvode(std::size_t n, Rhs rhs, CvodeOptions options) {
     }
   }
   if (options.max_steps <= 0) throw std::invalid_argument("Cvode: max_steps must be > 0");
+  if (options.root_count < 0 || (options.root_count > 0 && !options.roots))
+    throw std::invalid_argument("Cvode: root_count > 0 needs a switching function");
+  if (options.method == Method::verlet)
+    throw std::invalid_argument("Cvode: verlet is the engine's fixed-step method, not CVODE's");
 
   impl_ = std::make_unique<Impl>(n, std::move(rhs), std::move(options));
   Impl& s = *impl_;
@@ -360,6 +388,8 @@ Cvode::Cvode(std::size_t n, Rhs rhs, CvodeOptions options) {
       s.nonlinsol.reset(s.check_ptr(SUNNonlinSol_FixedPoint(s.y.get(), 0, s.ctx.get()),
                                     "SUNNonlinSol_FixedPoint"));
       break;
+    case Method::verlet:
+      break;  // refused above
   }
 
   const int lmm = s.opt.method == Method::adams ? CV_ADAMS : CV_BDF;
@@ -460,6 +490,10 @@ double Cvode::step(double t_limit, std::span<double> y_out) {
   s.check(CVodeSetStopTime(s.mem.get(), t_limit), "CVodeSetStopTime");
   s.stop_time_pending = true;
   return s.run(t_limit, y_out, CV_ONE_STEP);
+}
+
+bool Cvode::at_root() const {
+  return impl().at_root;
 }
 
 long Cvode::worst_component() const {

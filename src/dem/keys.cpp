@@ -56,7 +56,7 @@ std::vector<KeySpec> integrator_keys() {
   return {
       real_key("integrator.dt_over_tc", 0.02, 1e-4, 1.0, false, false, "",
                "dt/t_c; 0.02 is the paper's t_c/50 (finer than t_c/10^4 changes nothing but the "
-               "run time)."),
+               "run time). Also the continuum's step with bsr.method = verlet."),
       bool_key("integrator.skip_free_flight", true,
                "Jump exactly over contact-free intervals (exact ballistic flight)."),
       bool_key("integrator.allow_unstable", false,

@@ -212,6 +212,126 @@ TEST(Collisional, EnergyIsConservedAtRestitutionOne) {
   }
 }
 
+// bsr.method = verlet (the fixed-step velocity-Verlet of the tap, engine.hpp) against the closed
+// form: a single ball bouncing on the base at rest after the tap. In flight E(t) is constant
+// (Verlet under gravity alone is exact, and the flights are jumped), so each plateau of E after
+// the tap is one flight, and the ratio of two consecutive plateaus is e^2 with e the base contact's
+// restitution: the closed form e(beta) (one_sided_dashpot_restitution) to the step's phase error
+// (first order in dt; docs/model.md: 0.9036 for the worst phase at eps = 0.9, t_c/50); the mean
+// over 8 bounces within 0.5 % (measured -0.25 % at eps = 0.5, -0.02 % at 0.9). The same ball with
+// CVODE (bdf_band, rtol 1e-8) is the second reference for tau_r (a single ball is not chaotic):
+// within 0.5 % (measured -0.2 %, -0.3 %; with the dashpot on the half-step velocity, as the DEM's,
+// it was -1.1 % at eps = 0.9, and the Eq. 17 residual 0.055 E0 before the kicks' own work).
+std::vector<double> flight_energies(const BsrResult& r, double t_tap) {
+  std::vector<double> plateaus;
+  double last = NAN;
+  for (std::size_t i = 1; i < r.series.size(); ++i) {
+    const BsrSample &a = r.series[i - 1], &b = r.series[i];
+    if (a.time <= t_tap) continue;
+    if (std::abs(b.energy - a.energy) > 1e-12 * r.e0) continue;  // a contact in between
+    if (std::isnan(last) || std::abs(b.energy - last) > 1e-9 * r.e0) plateaus.push_back(b.energy);
+    last = b.energy;
+  }
+  return plateaus;
+}
+
+TEST(Collisional, VerletBouncesWithTheClosedFormRestitution) {
+  for (double eps : {0.5, 0.9}) {
+    BsrSettings s = settings(1, 1);
+    s.cvode.method = Method::verlet;
+    const BsrResult r = run_bsr(s, steel(eps), core::HalfSine(30.0, 2.0 * kD));
+    ASSERT_TRUE(r.at_rest);
+    const std::vector<double> e = flight_energies(r, 1.0 / 60.0);
+    ASSERT_GE(e.size(), 4u);
+    const double closed = kernel(eps).wall_restitution();
+    double mean = 0.0;
+    const std::size_t used = std::min<std::size_t>(e.size() - 1, 8);
+    for (std::size_t k = 0; k < used; ++k) {
+      const double ratio = std::sqrt(e[k + 1] / e[k]);
+      EXPECT_NEAR(ratio / closed, 1.0, 5e-3) << "eps = " << eps << ", bounce " << k + 1;
+      mean += ratio / static_cast<double>(used);
+    }
+    BsrSettings sc = settings(1, 1);
+    sc.cvode.rtol = 1e-8;
+    const BsrResult rc = run_bsr(sc, steel(eps), core::HalfSine(30.0, 2.0 * kD));
+    std::printf(
+        "[collisional] verlet, eps = %g: mean e over %zu bounces %.6f (closed form %.6f); tau_r "
+        "%.5f s (bdf_band rtol 1e-8: %.5f s), %ld steps against %ld; Eq. 17 residual %.2e E0\n",
+        eps, used, mean, closed, r.tau_r, rc.tau_r, r.tap_stats.steps, rc.tap_stats.steps,
+        r.energy_budget_residual);
+    EXPECT_NEAR(mean / closed, 1.0, 5e-3);
+    EXPECT_NEAR(r.tau_r / rc.tau_r, 1.0, 5e-3);
+    EXPECT_LE(r.energy_budget_residual, 1e-2);
+  }
+}
+
+// bsr.contact_events (CVODE stopped and restarted at every closing, opening and dashpot switch)
+// against the same references: the plain CVODE run's tau_r and the closed-form restitution of each
+// flight-to-flight energy ratio, both to CVODE's tolerance (docs/bsr.md, "how fast": the events
+// cost steps rather than save them).
+TEST(Collisional, ContactEventsBounceWithTheClosedFormRestitution) {
+  BsrSettings s = settings(1, 1);
+  const BsrResult plain = run_bsr(s, steel(0.9), core::HalfSine(30.0, 2.0 * kD));
+  s.contact_events = true;
+  const BsrResult r = run_bsr(s, steel(0.9), core::HalfSine(30.0, 2.0 * kD));
+  ASSERT_TRUE(r.at_rest);
+  const std::vector<double> e = flight_energies(r, 1.0 / 60.0);
+  ASSERT_GE(e.size(), 9u);
+  const double closed = kernel(0.9).wall_restitution();
+  for (std::size_t k = 0; k < 8; ++k)
+    EXPECT_NEAR(std::sqrt(e[k + 1] / e[k]) / closed, 1.0, 1e-4) << "bounce " << k + 1;
+  std::printf(
+      "[collisional] contact events, eps = 0.9: tau_r %.5f s (plain %.5f s), %ld steps "
+      "against %ld, Eq. 17 residual %.2e E0\n",
+      r.tau_r, plain.tau_r, r.tap_stats.steps, plain.tap_stats.steps, r.energy_budget_residual);
+  EXPECT_NEAR(r.tau_r / plain.tau_r, 1.0, 1e-3);
+  EXPECT_LE(r.energy_budget_residual, 1e-3);
+  s.cvode.method = Method::verlet;
+  EXPECT_THROW(run_bsr(s, steel(0.9), core::HalfSine(30.0, 2.0 * kD)), InputError);
+}
+
+// eps = 1 with velocity-Verlet: the contacts dissipate nothing and the flights are exact, so E(t)
+// after the tap changes only by Verlet's error in the contacts (the DEM's E(t) fluctuates by up to
+// 2.2e-3 E0 at t_c/50, docs/model.md): over >= 5 landings of a 3-particle column (a small tap, E0
+// 1/25 of A = d's) the drift and the Eq. 17 residual stay below 5e-3 E0 (measured 1.4e-3 and
+// 2.7e-3 E0), and both fall when dt is halved (the method converges). A step past the stability
+// limit (2 nodes per particle: the bodies' bonds are ~19 times stiffer than a contact) and the
+// Eulerian grid are refused naming the keys.
+TEST(Collisional, VerletConservesEnergyAtRestitutionOneAndRefusesWhatItCannotRun) {
+  BsrSettings s = settings(3, 1, 0.6);
+  s.cvode.method = Method::verlet;
+  const BsrResult r = run_bsr(s, steel(1.0), core::HalfSine(30.0, 0.2 * kD));
+  const auto [drift, landings] = test::energy_drift_after(r, 1.0 / 60.0);
+  std::printf(
+      "[collisional] verlet, eps = 1: max |E - E(t_tap)| = %.3e E0 over %d landings, "
+      "Eq. 17 residual %.2e E0\n",
+      drift / r.e0, landings, r.energy_budget_residual);
+  EXPECT_GE(landings, 5);
+  EXPECT_LE(drift / r.e0, 5e-3);
+  EXPECT_LE(r.energy_budget_residual, 5e-3);
+  s.verlet_step = 1e-5 / 100.0;
+  const BsrResult fine = run_bsr(s, steel(1.0), core::HalfSine(30.0, 0.2 * kD));
+  const double fine_drift = test::energy_drift_after(fine, 1.0 / 60.0).drift;
+  std::printf("[collisional] verlet, eps = 1, dt = t_c/100: drift %.3e E0, residual %.2e E0\n",
+              fine_drift / fine.e0, fine.energy_budget_residual);
+  EXPECT_LT(fine_drift, 0.7 * drift);
+  EXPECT_LT(fine.energy_budget_residual, 0.7 * r.energy_budget_residual);
+  s = settings(3, 2, 0.02);
+  s.cvode.method = Method::verlet;
+  try {
+    run_bsr(s, steel(0.9), core::HalfSine(30.0, kD));
+    ADD_FAILURE() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("integrator.dt_over_tc"), std::string::npos) << e.what();
+  }
+  s.verlet_step = 1e-5 / 200.0;  // within the bonds' limit (t_c/174 here): runs
+  EXPECT_NO_THROW(run_bsr(s, steel(0.9), core::HalfSine(30.0, kD)));
+  s = settings(3, 1, 0.02);
+  s.cvode.method = Method::verlet;
+  s.kernel = "pure_bsr";
+  EXPECT_THROW(run_bsr(s, steel(0.9), core::HalfSine(30.0, kD)), InputError);
+}
+
 // The kernel runs on the Lagrangian grid only, with its own base contact: anything else is an
 // input error naming the key.
 TEST(Collisional, RefusesTheEulerianGridAndForeignBaseParameters) {

@@ -70,6 +70,12 @@ TEST(CvodeMethod, ParseAndPrint) {
   for (Method m : kAllMethods) EXPECT_EQ(parse_method(to_string(m)), m);
   EXPECT_EQ(parse_method("bdf_gmres"), Method::bdf_gmres);
   EXPECT_THROW(parse_method("rk4"), std::invalid_argument);
+  // verlet is the engine's own fixed-step method (bsr/engine.hpp): a name of the same choice,
+  // never a CVODE object.
+  EXPECT_EQ(parse_method(to_string(Method::verlet)), Method::verlet);
+  CvodeOptions o;
+  o.method = Method::verlet;
+  EXPECT_THROW(Cvode(1, decay_rhs({1}), o), std::invalid_argument);
 }
 
 TEST(Cvode, RejectsInconsistentOptions) {

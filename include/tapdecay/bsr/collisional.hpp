@@ -83,32 +83,88 @@ class CollisionalColumn {
   }
   // dE/dt of E = energies().total() (Eq. 17 summed): the contacts' dashpots (<= 0), the base's
   // dashpot on node 0 and the moving base's spring work v_b k_w delta_w.
-  double power(BaseMotion b, std::span<const double> y) const {
+  double power(BaseMotion b, std::span<const double> y) const { return power(b, y, y); }
+  // The same with the non-conservative forces of state y acting on the velocities of u: the
+  // velocity-Verlet step's exact work (engine.hpp: forces at the half-step velocity, times the
+  // full-step velocity, the mean of the two half steps they kick).
+  double power(BaseMotion b, std::span<const double> y, std::span<const double> u) const {
     const double dw = wall_overlap(b, y), w = y[1] - b.velocity;
-    return y[1] * k_.wall_viscous(dw, w) + b.velocity * k_.wall_conservative(dw) +
-           contact_dissipation(y) + body_dissipation(y);
+    return u[1] * k_.wall_viscous(dw, w) + b.velocity * k_.wall_conservative(dw) +
+           contact_dissipation(y, u) + body_dissipation(y, u);
   }
   // The kernel's own dissipation alone (<= 0): the contacts' dashpots, pairs only.
-  double contact_dissipation(std::span<const double> y) const {
+  double contact_dissipation(std::span<const double> y) const { return contact_dissipation(y, y); }
+  double contact_dissipation(std::span<const double> y, std::span<const double> u) const {
     double p = 0.0;
     for (std::size_t i = 0; i + 1 < n_; ++i) {
       if (bonded(i)) continue;
       const double v_n = y[2 * i + 3] - y[2 * i + 1];
-      p += v_n * k_.contact_viscous(h_ - (y[2 * i + 2] - y[2 * i]), v_n);
+      p += (u[2 * i + 3] - u[2 * i + 1]) * k_.contact_viscous(h_ - (y[2 * i + 2] - y[2 * i]), v_n);
     }
     return p;
   }
   // The bodies' internal (Kelvin-Voigt) dissipation (<= 0): -c_b v_n^2 per bond.
-  double body_dissipation(std::span<const double> y) const {
+  double body_dissipation(std::span<const double> y, std::span<const double> u) const {
     double p = 0.0;
     for (std::size_t i = 0; i + 1 < n_; ++i) {
       if (!bonded(i)) continue;
       const double v_n = y[2 * i + 3] - y[2 * i + 1];
-      p -= bond_damping_ * v_n * v_n;
+      p -= bond_damping_ * v_n * (u[2 * i + 3] - u[2 * i + 1]);
     }
     return p;
   }
   std::string last_failure() const { return failure_; }
+
+  // The velocity-Verlet step bound of the column (the engine's bsr.method = verlet): per mode the
+  // leapfrog map with the dashpot on the half-step velocity is stable iff h^2 omega^2 + 2 h gamma
+  // <= 4 (docs/model.md, "Stability limit"), omega^2 and gamma bounded by the largest row sums of
+  // |K|/mu and |C|/mu (Gershgorin) over the chain of bonds and contacts, as the DEM column's.
+  double verlet_stability_limit() const {
+    const OneSidedContact c = k_.particle_contact(), w = k_.base_contact();
+    const double k_link = per_ > 1 ? std::max(c.stiffness, bond_) : c.stiffness;
+    const double c_link = per_ > 1 ? std::max(c.damping, bond_damping_) : c.damping;
+    double k_row = w.stiffness, c_row = w.damping;  // one node: the base contact alone
+    if (n_ > 1) {
+      k_row = std::max(w.stiffness + 2.0 * k_link, 4.0 * k_link);
+      c_row = std::max(w.damping + 2.0 * c_link, 4.0 * c_link);
+    }
+    const double w2 = k_row / mu_, gamma = c_row / mu_;
+    return (std::sqrt(gamma * gamma + 4.0 * w2) - gamma) / w2;
+  }
+  // The switching functions of the one-sided law's kinks, for CVODE's root finding (bsr.contact_
+  // events): per contact and for the base the overlap delta (closing, opening) and, while it is
+  // positive, the normal velocity v_n (the dashpot's switch; +1 out of contact, where it does not
+  // act).
+  std::size_t switching_count() const { return 2 * (n_ / per_); }
+  void switching_functions(BaseMotion b, std::span<const double> y, std::span<double> g) const {
+    const double dw = wall_overlap(b, y);
+    g[0] = dw, g[1] = dw > 0.0 ? y[1] - b.velocity : 1.0;
+    std::size_t k = 2;
+    for (std::size_t i = 0; i + 1 < n_; ++i) {
+      if (bonded(i)) continue;
+      const double delta = h_ - (y[2 * i + 2] - y[2 * i]);
+      g[k++] = delta;
+      g[k++] = delta > 0.0 ? y[2 * i + 3] - y[2 * i + 1] : 1.0;
+    }
+  }
+  // In a free flight over the base at rest (every contact and the base open, one node per
+  // particle: no bonds) every node falls with -g, so each gap changes linearly and node 0's gap to
+  // the base quadratically: the time until the first one can close, exactly. 0 when a contact or
+  // the base is closed, or the particles are bodies of several nodes (their bonds always act).
+  double flight_horizon(BaseMotion b, std::span<const double> y) const {
+    if (per_ > 1) return 0.0;
+    const double gap_w = -wall_overlap(b, y), v0 = y[1] - b.velocity;
+    if (!(gap_w > 0.0)) return 0.0;
+    double t = g_ > 0.0   ? (v0 + std::sqrt(v0 * v0 + 2.0 * g_ * gap_w)) / g_
+               : v0 < 0.0 ? gap_w / -v0
+                          : HUGE_VAL;
+    for (std::size_t i = 0; i + 1 < n_; ++i) {
+      const double gap = (y[2 * i + 2] - y[2 * i]) - h_, v_n = y[2 * i + 3] - y[2 * i + 1];
+      if (!(gap > 0.0)) return 0.0;
+      if (v_n < 0.0) t = std::min(t, gap / -v_n);
+    }
+    return t;
+  }
 
  private:
   // The force between nodes i and i + 1 on i + 1 (> 0: pushes them apart).
@@ -177,6 +233,18 @@ class CollisionalModel : public LabFrameNodes {
     return y[2 * (col_.nodes() - 1)] - y[0] + col_.spacing();
   }
   double power(BaseMotion b, std::span<const double> y) const { return col_.power(b, y); }
+  // For bsr.contact_events and bsr.method = verlet (engine.hpp).
+  std::size_t switching_count() const { return col_.switching_count(); }
+  void switching_functions(BaseMotion b, std::span<const double> y, std::span<double> g) const {
+    col_.switching_functions(b, y, g);
+  }
+  double power(BaseMotion b, std::span<const double> y, std::span<const double> u) const {
+    return col_.power(b, y, u);
+  }
+  double verlet_stability_limit() const { return col_.verlet_stability_limit(); }
+  double flight_horizon(BaseMotion b, std::span<const double> y) const {
+    return col_.flight_horizon(b, y);
+  }
 
  private:
   CollisionalColumn col_;

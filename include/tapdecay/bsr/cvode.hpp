@@ -6,6 +6,8 @@
 //              preconditioner CVBandPrecInit(mem, n, mu, ml) (difference quotients as well);
 //   adams      CV_ADAMS with the fixed-point nonlinear solver (SUNNonlinSol_FixedPoint, no Anderson
 //              acceleration), no linear solver: for non-stiff phases.
+// A fourth value of the same choice (bsr.method), verlet, is not CVODE's: the continuum engine's
+// fixed-step velocity-Verlet (bsr/verlet.hpp); a Cvode object refuses it.
 //
 // Ownership: a Cvode object owns everything it creates, one SUNContext per object, the serial
 // vectors (state, absolute tolerances, constraints), the band matrix, the linear and nonlinear
@@ -45,9 +47,9 @@
 
 namespace tapdecay::bsr {
 
-enum class Method { bdf_band, bdf_gmres, adams };
+enum class Method { bdf_band, bdf_gmres, adams, verlet };
 
-// "bdf_band", "bdf_gmres", "adams"; anything else throws std::invalid_argument.
+// "bdf_band", "bdf_gmres", "adams", "verlet"; anything else throws std::invalid_argument.
 Method parse_method(std::string_view name);
 std::vector<std::string> method_names();  // the names parse_method() accepts
 std::string to_string(Method method);
@@ -70,6 +72,10 @@ struct CvodeOptions {
   // an interpolant: outputs then satisfy the constraints as accepted steps do. Costs a shortened
   // step per output. (Not part of the original API sketch.)
   bool stop_at_output = false;
+  // Root finding (CVodeRootInit): root_count switching functions g(t, y), written into g; step()
+  // and advance() then stop at the first zero crossing of any of them (at_root()).
+  int root_count = 0;
+  std::function<void(double t, std::span<const double> y, std::span<double> g)> roots;
 };
 
 // Counters since the last initialize() (CVODE resets them on CVodeReInit). Fields that do not apply
@@ -139,6 +145,9 @@ class Cvode {
   double step(double t_limit, std::span<double> y_out);
 
   CvodeStats stats() const;
+
+  // The last advance()/step() stopped at a zero of a switching function (CV_ROOT_RETURN).
+  bool at_root() const;
 
   // After advance()/step() threw: the state component with the largest weighted local error
   // estimate of CVODE's last attempted step (also named in the message), -1 if none.

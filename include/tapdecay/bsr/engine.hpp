@@ -3,7 +3,9 @@
 // Eq. 17 budget (Lagrangian grid, and the Eulerian grid with the wall-kernel base): the power of
 // the non-conservative forces integrated by 3-point Gauss-Legendre over each CVODE step on the
 // step's interpolant, against E(t) - E(0); on the Eulerian grid the residual holds the fluxes'
-// numerical dissipation (docs/bsr.md).
+// numerical dissipation (docs/bsr.md). With bsr.method = verlet the tap is integrated instead by
+// the DEM's fixed-step velocity-Verlet on the same equations (a column whose model bounds the
+// step, the collisional one; the relaxation stays on CVODE): docs/bsr.md, "how fast".
 #pragma once
 
 #include <cmath>
@@ -25,9 +27,20 @@ namespace tapdecay::bsr {
 
 template <class Model>
 class BsrEngine {
+  // A model that bsr.method = verlet can integrate: it bounds the step, knows its free flights and
+  // the work of its non-conservative forces on given velocities (the collisional column).
+  static constexpr bool verlet_capable =
+      requires(const Model& m, BaseMotion b, std::span<const double> y) {
+    { m.verlet_stability_limit() } -> std::convertible_to<double>;
+    { m.flight_horizon(b, y) } -> std::convertible_to<double>;
+    { m.power(b, y, y) } -> std::convertible_to<double>;
+  };
+
  public:
   BsrEngine(Model model, const BsrSettings& s, const Material& mat)
-      : model_(std::move(model)), s_(s), mat_(mat), opt_(s.cvode) {}
+      : model_(std::move(model)), s_(s), mat_(mat), opt_(s.cvode) {
+    if (opt_.method == Method::verlet) check_verlet();
+  }
 
   double total_mass() const { return mat_.mass * s_.n_particles; }
   double gravity() const { return s_.gravity; }
@@ -55,6 +68,8 @@ class BsrEngine {
             ? s_.relax_damping
             : std::numbers::pi / (2.0 * s_.n_particles * mat_.contact_time * std::sqrt(2.0));
     const std::size_t n = y_.size();
+    CvodeOptions relax_opt = opt_;
+    if (verlet_) relax_opt.method = Method::bdf_band;  // the relaxation stays on CVODE
     cv_ = std::make_unique<Cvode>(
         n,
         [this, c_relax, n](double, std::span<const double> yy, std::span<double> yd) {
@@ -66,7 +81,7 @@ class BsrEngine {
           for (std::size_t i = 1; i < n; i += 2) yd[i] -= c_relax * yy[i];
           return 0;
         },
-        opt_);
+        relax_opt);
     cv_->initialize(0.0, y_);
   }
   bool relax_chunk() {
@@ -102,6 +117,7 @@ class BsrEngine {
       model_.set_uniform_velocity(y_, tap.initial_bed_velocity());
     model_.change_frame(y_, rest_base_, base_at(0.0));
     model_.configure(opt_, y_);
+    configure_events();
     budget_ = s_.energy_budget && !std::isnan(model_.power(base_at(0.0), y_));
     scratch_.resize(y_.size());
     if (budget_) residual_ = 0.0;
@@ -126,7 +142,16 @@ class BsrEngine {
     // depended on protocol.max_time (docs/performance.md).
     constexpr double step_horizon = 0.25;  // s
     const double limit = std::min(segment_ends_[segment_index_], t_ + step_horizon);
+    if (verlet_) {
+      if constexpr (verlet_capable) verlet_advance(segment_ends_[segment_index_]);
+      evaluate();
+      if (guard_.stopped()) [[unlikely]]
+        return false;
+      a = {t_, t_, false};
+      return true;
+    }
     const auto base = [this](double t) { return base_at(t); };
+    t_before_ = t_;
     try {
       t_ = cv_->step(model_.frame_step_limit(t_, limit, y_, base), y_);
     } catch (const SolverError& e) {
@@ -134,6 +159,10 @@ class BsrEngine {
                     cv_->worst_component());
     }
     evaluate();
+    if (cv_->at_root()) {  // a kink of the contact law (bsr.contact_events): a fresh start there
+      add(tap_stats_, cv_->stats());
+      cv_->initialize(t_, y_);
+    }
     if (guard_.stopped()) [[unlikely]]
       return false;
     a = {t_, t_, false};
@@ -214,6 +243,7 @@ class BsrEngine {
       throw InputError({"checkpoint: the continuum engine's segment is out of range"});
     // The tolerances and constraints as tap_begin() set them; the band of the state it saw.
     model_.configure(opt_, y_);
+    configure_events();
     opt_.upper_band = band[0], opt_.lower_band = band[1];
     tap_stats_ = from_stats_vector(ts), relax_stats_ = from_stats_vector(rs);
     model_.restore(s);
@@ -278,6 +308,14 @@ class BsrEngine {
   }
 
   void start_segment() {
+    segment_closed_ = false;
+    if (verlet_) {
+      acceleration_.resize(y_.size());
+      const BaseMotion b = base_at(t_);
+      if (model_.rhs(b, y_, acceleration_) != 0) verlet_refused("start");
+      kicked_ = y_, mean_velocity_ = y_;
+      return;
+    }
     cv_ = std::make_unique<Cvode>(
         y_.size(),
         [this](double tt, std::span<const double> yy, std::span<double> yd) {
@@ -290,8 +328,109 @@ class BsrEngine {
     segment_closed_ = false;
   }
   void close_segment() {
-    add(tap_stats_, cv_->stats());
+    if (!verlet_) add(tap_stats_, cv_->stats());
     segment_closed_ = true;
+  }
+
+  // bsr.contact_events: the model's switching functions as CVODE's roots (tap only).
+  void configure_events() {
+    if (!s_.contact_events) return;
+    if constexpr (requires(BaseMotion b, std::span<const double> y, std::span<double> g) {
+                    model_.switching_functions(b, y, g);
+                  }) {
+      if (verlet_)
+        throw InputError(
+            {"bsr.contact_events = true: root events need a CVODE method (allowed "
+             "with bsr.method = bdf_band, bdf_gmres, adams; not verlet)"});
+      opt_.root_count = static_cast<int>(model_.switching_count());
+      opt_.roots = [this](double t, std::span<const double> y, std::span<double> g) {
+        model_.switching_functions(base_at(t), y, g);
+      };
+    } else {
+      throw InputError(
+          {"bsr.contact_events = true: only with bsr.kernel = collisional on the "
+           "Lagrangian grid (allowed: false)"});
+    }
+  }
+  // bsr.method = verlet: only a model that bounds the step (its stiffest link's stability limit)
+  // and a step within that bound (InputError naming the keys).
+  void check_verlet() {
+    verlet_ = true;
+    dt_ = s_.verlet_step > 0.0 ? s_.verlet_step : 0.02 * mat_.contact_time;
+    if constexpr (verlet_capable) {
+      const double limit = model_.verlet_stability_limit();
+      if (!(dt_ <= limit)) {
+        std::ostringstream m;
+        m << "bsr.method = verlet: integrator.dt_over_tc = " << dt_ / mat_.contact_time
+          << " gives dt = " << dt_ << " s, above the stability limit " << limit
+          << " s of velocity-Verlet for this column's contacts and bonds (allowed dt_over_tc <= "
+          << limit / mat_.contact_time << "; bonds of several nodes per particle are stiffer)";
+        throw InputError({m.str()});
+      }
+    } else {
+      throw InputError(
+          {"bsr.method = verlet: only with bsr.kernel = collisional on the "
+           "Lagrangian grid (allowed here: bdf_band, bdf_gmres, adams; bsr.kernel = " +
+           s_.kernel + ")"});
+    }
+  }
+  // One advance() of bsr.method = verlet: `substeps` velocity-Verlet steps of dt (the DEM's half
+  // kick, drift, forces, half kick; docs/model.md), the forces' dashpots on the predicted
+  // full-step velocity v_n + a_n dt (second order: the DEM's half-step velocity lags by a_n dt/2,
+  // and a dashpot that acts in compression only does not cancel that lag in the expansion, which
+  // biased e by -0.1 % and the single ball's tau_r by -2 % at t_c/50; docs/bsr.md),
+  // the last one shortened to end on the segment's end; or, in a free flight after the tap, one
+  // exact ballistic step to 1.5 dt before the first contact can close (Verlet under gravity alone
+  // is exact for any step), no farther than the next sample time. Eq. 17's work: each
+  // each half kick's non-conservative forces times its mean velocity (kick_power).
+  void verlet_advance(double t_stop) {
+    constexpr int substeps = 25;  // t_c/2 per advance() at dt = t_c/50: the rest monitor's cadence
+    if (segment_ == 1) {
+      const double horizon = model_.flight_horizon(base_at(t_), y_);
+      // Land 1.5 dt before the closing: the contact then begins half a step before a step's end,
+      // where velocity-Verlet's kick intervals cover it exactly (no first-order restitution
+      // error; landing on a step's end would bias every landing the same way).
+      double jump = std::min(horizon - 1.5 * dt_, t_stop - t_);
+      if (s_.sample_interval > 0.0)
+        jump =
+            std::min(jump, (std::floor(t_ / s_.sample_interval) + 1.0) * s_.sample_interval - t_);
+      if (jump > substeps * dt_) return verlet_step(jump, t_stop);
+    }
+    for (int k = 0; k < substeps && t_ < t_stop; ++k) verlet_step(dt_, t_stop);
+  }
+  void verlet_step(double h, double t_stop) {
+    const bool last = !(t_ + h < t_stop);
+    if (last) h = t_stop - t_;
+    const BaseMotion b = base_at(last ? t_stop : t_ + h);
+    const std::size_t n = y_.size();
+    if (budget_) work_ += 0.5 * h * kick_power(base_at(t_), 0.25 * h);
+    for (std::size_t i = 1; i < n; i += 2) {
+      kicked_[i] = y_[i] + h * acceleration_[i];  // the predicted full-step velocity
+      y_[i] += 0.5 * h * acceleration_[i];
+    }
+    for (std::size_t i = 0; i < n; i += 2) kicked_[i] = y_[i] += h * y_[i + 1];
+    if (model_.rhs(b, kicked_, acceleration_) != 0) verlet_refused("step");
+    if (budget_) work_ += 0.5 * h * kick_power(b, 0.25 * h);
+    for (std::size_t i = 1; i < n; i += 2) y_[i] += 0.5 * h * acceleration_[i];
+    t_ = last ? t_stop : t_ + h;
+    ++tap_stats_.steps, ++tap_stats_.rhs_evals;
+  }
+  // The power of a half kick of length 2 q: the non-conservative forces of the state kicked_ (whose
+  // rhs is acceleration_) on the kick's mean velocity v + q a, and the base's work on them; summed
+  // over both half kicks of a step this is the kicks' own energy change (the base's by the
+  // trapezoidal rule over the step), so the budget holds at every step, not only on average.
+  double kick_power(BaseMotion b, double q) {
+    for (std::size_t i = 1; i < y_.size(); i += 2) mean_velocity_[i] = y_[i] + q * acceleration_[i];
+    return model_.power(b, kicked_, mean_velocity_);
+  }
+  [[noreturn]] void verlet_refused(const char* where) const {
+    std::ostringstream m;
+    m.precision(17);
+    m << "bsr " << (t_ <= tap_->end_time() ? "tap" : "decay after the tap") << ": velocity-Verlet "
+      << where << " at t = " << t_ << " s (dt = " << dt_
+      << " s): right-hand side: " << model_.last_failure()
+      << "; a smaller integrator.dt_over_tc may help";
+    throw SimulationError(m.str());
   }
 
   // The state after a step: the mass check, Eq. 17's work over the step, the energies.
@@ -300,10 +439,12 @@ class BsrEngine {
     mass_lost_ = std::max(mass_lost_, lost);
     if (lost > s_.max_mass_lost)
       throw SimulationError(mass_lost_message("tap", t_, lost, model_.grid_top()));
-    if (budget_ && !first_) {
+    if (budget_ && !first_ && !verlet_) {
       static constexpr double gx[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
       static constexpr double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
-      const double h = cv_->last_step();
+      // A root return (bsr.contact_events) ends inside CVODE's last step: the part since the
+      // previous return.
+      const double h = cv_->at_root() ? t_ - t_before_ : cv_->last_step();
       for (int q = 0; q < 3; ++q) {
         const double tq = t_ - 0.5 * h * (1.0 - gx[q]);
         cv_->interpolate(tq, scratch_);
@@ -349,6 +490,11 @@ class BsrEngine {
   double relax_t_ = 0.0, t_ = 0.0, e0_ = 0.0, z_cm_ = 0.0;
   double work_ = 0.0, e_start_ = 0.0, residual_ = std::nan(""), mass_lost_ = 0.0;
   bool budget_ = false, first_ = true, segment_closed_ = true;
+  double t_before_ = 0.0;             // t_ before the current CVODE step
+  bool verlet_ = false;               // bsr.method = verlet
+  double dt_ = 0.0;                   // its step
+  std::vector<double> acceleration_;  // rhs at the current state (velocity slots: the kick)
+  std::vector<double> kicked_, mean_velocity_;  // the state acceleration_ belongs to; kick_power()
   int segment_ = 0;
   std::vector<double> segment_ends_;
   std::size_t segment_index_ = 0;
