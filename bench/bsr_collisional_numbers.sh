@@ -17,6 +17,8 @@
 #                (RUNS/compare_collisional_*)
 #   sweep        bench/results/bsr_collisional_sweep.md: cases/bsr_collisional.toml (single runs)
 #   ensemble     bench/results/bsr_collisional_ensemble.md: cases/bsr_collisional_ensemble.toml
+#   fast         bench/results/bsr_collisional_ensemble_fast.md: cases/bsr_collisional_ensemble_fast
+#                .toml (1 node, bsr.method = verlet; eps = 0.9 and 0.98, ensembles of 4; ~10 CPU-s)
 #   wp           bench/results/bsr_collisional_wp.{md,json,png}: tau_r error against CPU time at
 #                N = 20 (docs/figures/bsr_collisional_wp.png)
 #   report       RUNS/report_collisional/report.md: postprocess/report.py on the ensemble sweep and
@@ -80,6 +82,13 @@ if want ensemble; then
     --dem "$runs/fig2b/results.csv" --tapdecay $exe --json $res/bsr_collisional_ensemble.json \
     > $res/bsr_collisional_ensemble.md
 fi
+if want fast; then
+  step "fast ensembles"
+  $exe sweep cases/bsr_collisional_ensemble_fast.toml --set output.directory="$runs" -j "$jobs" -q
+  $py bench/bsr_collisional_sweep.py "$runs/bsr_collisional_ensemble_fast/runs" \
+    --dem "$runs/fig2b/results.csv" --tapdecay $exe --json $res/bsr_collisional_ensemble_fast.json \
+    > $res/bsr_collisional_ensemble_fast.md
+fi
 if want wp; then
   step "wp (N = 20)"
   # The matrix: 1 node per particle, adams and bdf_band, rtol 1e-4..1e-6; 2 nodes, bdf_band,
@@ -92,10 +101,15 @@ if want wp; then
     --out "$runs/bsr_collisional_wp_1node.json"
   $wp --nodes 2 --methods bdf_band --rtol 1e-4,1e-5 --members 3 --sens collisional:1 \
     --sens-methods adams --sens-rtol 1e-5 --run-budget 60 --out "$runs/bsr_collisional_wp_2node.json"
+  # bsr.method = verlet: dt/t_c 0.1 .. 0.005 and 5 members at t_c/50.
+  $wp --nodes 1 --methods verlet --dt-over-tc 0.1,0.05,0.02,0.01,0.005 --members 5 \
+    --sens collisional:1 --sens-methods verlet --sens-rtol 0.02 --run-budget 60 \
+    --out "$runs/bsr_collisional_wp_verlet.json"
   conv=$($py -c "import h5py, sys; print(repr(float(h5py.File(sys.argv[1])['summary'].attrs['tau_r'])))" \
     "$runs/compare_collisional_n20/bsr.h5")
   $py bench/plot_bsr_collisional_wp.py "$runs/bsr_collisional_wp_1node.json" \
-    "$runs/bsr_collisional_wp_2node.json" --converged "$conv" \
+    "$runs/bsr_collisional_wp_2node.json" "$runs/bsr_collisional_wp_verlet.json" \
+    --converged "$conv" --floor-method adams \
     --converged-label "2 nodes, bdf_band, rtol 1e-6 (compare_collisional_n20/bsr.h5)" -o $res
   cp $res/bsr_collisional_wp.png docs/figures/bsr_collisional_wp.png
 fi

@@ -14,7 +14,9 @@
 //           them says whether tau_r is chaotic;
 //   ref     references: each of `--ref-methods` at `--ref-rtol` for every (kernel, N, nodes) of the
 //           matrix;
-//   matrix  every (kernel, N, method, nodes, rtol); bdf_gmres at `--gmres-nodes` only.
+//   matrix  every (kernel, N, method, nodes, rtol); bdf_gmres at `--gmres-nodes` only. The method
+//           verlet (the engine's fixed-step velocity-Verlet, collisional kernel) has no tolerance:
+//           its chains run over `--dt-over-tc` instead, and the "rtol" field is then dt/t_c.
 // Each run is a child process (fork) killed after `--run-timeout` seconds of wall time (status
 // "timeout"): a run_bsr call cannot be interrupted otherwise, and some settings crawl (docs/
 // performance.md). Runs of one (group, kernel, N, method, nodes) form a chain, loosest tolerance
@@ -168,6 +170,10 @@ void child_run(const Task& t, const Scene& sc, int fd) {
   s.cvode.rtol = t.rtol;
   s.cvode.atol = sc.atol;
   s.cvode.max_steps = 10'000'000;  // as the CLI (app/run.cpp)
+  if (s.cvode.method == bsr::Method::verlet) {
+    s.verlet_step = t.rtol * sc.contact_time;  // the chain's precision axis is dt/t_c
+    s.cvode.rtol = 1e-6;                       // the relaxation's (CVODE bdf_band)
+  }
   s.max_time = sc.max_time;
   s.sample_interval = sc.sample_interval;
   s.kernel_overrides = sc.kernel_overrides;
@@ -318,6 +324,7 @@ struct Options {
   std::vector<int> nodes{1, 2, 4, 8};
   std::map<std::string, std::vector<int>> nodes_for;  // per-kernel node lists (--nodes-for)
   std::vector<double> rtol{1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
+  std::vector<double> dt_over_tc{0.1, 0.05, 0.02, 0.01};  // verlet's chains, loosest first
   int gmres_nodes = 2;
   double ref_rtol = 1e-10;
   std::vector<std::string> ref_methods{"bdf_band", "adams"};
@@ -336,7 +343,8 @@ struct Options {
       stderr,
       "error: %s\nusage: tapdecay_bsr_work_precision [--out FILE.json] [--kernels a,b] "
       "[--methods bdf_band,adams] [--n 5,20] [--nodes 1,2,4,8] [--nodes-for KERNEL:1,2 ...] "
-      "[--rtol 1e-4,...] [--gmres-nodes K|0] [--ref-rtol R] [--ref-methods list] [--members M] "
+      "[--rtol 1e-4,...] [--dt-over-tc 0.1,...] [--gmres-nodes K|0] [--ref-rtol R] [--ref-methods "
+      "list] [--members M] "
       "[--sens kernel:nodes,...] [--sens-methods list] [--sens-rtol list] [--no-sens] "
       "[--no-ref] [--no-matrix] [--run-budget CPU_S] [--run-timeout S] [--deadline S] "
       "[--jobs J] [--atol A] [--series-dt S] [--sample-interval S] [--max-time S] [--eps E] "
@@ -373,6 +381,8 @@ int main(int argc, char** argv) try {
       o.nodes_for[v.substr(0, c)] = parse_list(v.substr(c + 1), to_i);
     } else if (a == "--rtol")
       o.rtol = parse_list(next(), to_d);
+    else if (a == "--dt-over-tc")
+      o.dt_over_tc = parse_list(next(), to_d);
     else if (a == "--gmres-nodes")
       o.gmres_nodes = std::stoi(next());
     else if (a == "--ref-rtol")
@@ -473,7 +483,8 @@ int main(int argc, char** argv) try {
           for (int nodes : nodes_of(k)) {
             if (m == "bdf_gmres" && nodes != o.gmres_nodes) continue;
             std::vector<Task> c;
-            for (double tol : rtol) c.push_back(task("matrix", k, m, n, nodes, tol, 0));
+            for (double tol : m == "verlet" ? o.dt_over_tc : rtol)
+              c.push_back(task("matrix", k, m, n, nodes, tol, 0));
             chains.push_back(std::move(c));
           }
       }

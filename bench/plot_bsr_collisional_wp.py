@@ -33,7 +33,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 GRID_STYLE = {"lagrangian": "-", "eulerian": "--"}
-METHOD_COLOR = {"bdf_band": "tab:blue", "adams": "tab:red", "bdf_gmres": "tab:green"}
+METHOD_COLOR = {"bdf_band": "tab:blue", "adams": "tab:red", "bdf_gmres": "tab:green",
+                "verlet": "tab:purple"}
+
+
+def precision_label(x):
+    """The precision of a run: CVODE's rtol, or verlet's step dt/t_c (its "rtol" field)."""
+    return f"dt/t_c {x['rtol']:g}" if x["method"] == "verlet" else f"{x['rtol']:.0e}"
 NODE_MARKER = {1: "o", 2: "s", 4: "^", 8: "v", 16: "D", 32: "P"}
 
 
@@ -63,6 +69,8 @@ def main():
                     help="where the --converged value comes from (printed)")
     ap.add_argument("--target", type=float, default=0.02)
     ap.add_argument("--stem", default="bsr_collisional_wp")
+    ap.add_argument("--floor-method", default=None,
+                    help="the chaos floor from the members of this method only (default: all)")
     a = ap.parse_args()
     runs = load(a.json)
     groups = defaultdict(list)
@@ -87,7 +95,14 @@ def main():
             conv_src = f"{best['grid']}, {best['nodes']} nodes, {best['method']}, rtol {best['rtol']:g}"
         else:
             conv, conv_src = math.nan, "none"
-        sens = [r["tau_r"] for r in ok if r["group"] == "sens"]
+        sens = [r["tau_r"] for r in ok if r["group"] == "sens"
+                and a.floor_method in (None, r["method"])]
+        floors = {}  # std/mean of the members of each method, for the table
+        for m in sorted({r["method"] for r in ok if r["group"] == "sens"}):
+            mem = [r["tau_r"] for r in ok if r["group"] == "sens" and r["method"] == m]
+            if len(mem) > 1:
+                floors[m] = (float(np.std(mem, ddof=1) / np.mean(mem)), len(mem),
+                             float(np.mean(mem)))
         floor = float(np.std(sens, ddof=1) / np.mean(sens)) if len(sens) > 1 else math.nan
         rows = []
         for r in ok:
@@ -111,7 +126,9 @@ def main():
                     color=METHOD_COLOR.get(meth, "k"), ms=5, lw=1,
                     label=f"{grid}, {meth}, {nodes}/particle")
             for x in pts:
-                ax.annotate(f"{-math.log10(x['rtol']):.0f}", (x["cpu_s"], max(x["error"], 1e-6)),
+                tag = (f"1/{1 / x['rtol']:.0f}" if meth == "verlet"
+                       else f"{-math.log10(x['rtol']):.0f}")
+                ax.annotate(tag, (x["cpu_s"], max(x["error"], 1e-6)),
                             fontsize=6, xytext=(3, 2), textcoords="offset points")
         ax.axhline(a.target, color="k", ls=":", lw=0.8, label=f"target {a.target:g}")
         ax.axvline(1.0, color="k", ls="-.", lw=0.6, label="1 s")
@@ -132,19 +149,22 @@ def main():
                               "failed": failed, "fastest": best})
         md += [f"## {kern}, N = {n}", "",
                f"Converged tau_r = {conv:.6g} s ({conv_src}); chaos floor (std/mean over "
-               f"{len(sens)} members) {floor:.2e}.", "",
-               "| grid | method | nodes | rtol | group | tau_r [s] | error | CPU [s] | wall [s] | steps |",
+               f"{len(sens)} members) {floor:.2e}; by method: " + ", ".join(
+                   f"{m} {f:.2e} ({k} members, mean tau_r {mu:.6g} s, error of the mean "
+                   f"{abs(mu - conv) / conv:.2e})" for m, (f, k, mu) in floors.items()) + ".", "",
+               "| grid | method | nodes | rtol (verlet: dt/t_c) | group | tau_r [s] | error | CPU [s] "
+               "| wall [s] | steps |",
                "|---|---|---|---|---|---|---|---|---|---|"]
         for x in sorted(rows, key=lambda x: (x["grid"], x["method"], x["nodes"], -x["rtol"])):
-            md.append(f"| {x['grid']} | {x['method']} | {x['nodes']} | {x['rtol']:.0e} | "
+            md.append(f"| {x['grid']} | {x['method']} | {x['nodes']} | {precision_label(x)} | "
                       f"{x['group']} | {x['tau_r']:.6g} | {x['error']:.2e} | {x['cpu_s']:.3f} | "
                       f"{x['wall_s']:.2f} | {x['steps']} |")
         for x in failed:
             md.append(f"| {x['grid']} | {x['method']} | {x['nodes']} | {x['rtol']:.0e} | | "
                       f"{x['status']} | | | | {x['message'][:80]} |")
         md += ["", "Fastest within the target: " + (
-            f"{best['grid']}, {best['method']}, {best['nodes']} node(s) per particle, rtol "
-            f"{best['rtol']:g}: error {best['error']:.2e} in {best['cpu_s']:.3f} CPU-s"
+            f"{best['grid']}, {best['method']}, {best['nodes']} node(s) per particle, "
+            f"{precision_label(best)}: error {best['error']:.2e} in {best['cpu_s']:.3f} CPU-s"
             if best else "none") + ".", ""]
     fig.tight_layout()
     os.makedirs(a.out, exist_ok=True)
