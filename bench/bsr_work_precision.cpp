@@ -128,6 +128,7 @@ struct Scene {
   bsr::KernelOverrides kernel_overrides;  // --kernel-override name=value (diagnostics)
   // The grid (--discretisation): the same matrix on the Eulerian grid is one option away.
   bsr::Discretisation discretisation = bsr::Discretisation::lagrangian;
+  bool contact_events = false;  // --contact-events: CVODE root events at the contact kinks
 };
 
 struct Task {
@@ -178,6 +179,7 @@ void child_run(const Task& t, const Scene& sc, int fd) {
   s.sample_interval = sc.sample_interval;
   s.kernel_overrides = sc.kernel_overrides;
   s.discretisation = sc.discretisation;
+  s.contact_events = sc.contact_events;
   const core::HalfSine tap(sc.frequency, sc.amplitude_over_d * kDiameter * (1.0 + 1e-9 * t.member));
   std::string status, message;
   bsr::BsrResult r;
@@ -349,7 +351,7 @@ struct Options {
       "[--no-ref] [--no-matrix] [--run-budget CPU_S] [--run-timeout S] [--deadline S] "
       "[--jobs J] [--atol A] [--series-dt S] [--sample-interval S] [--max-time S] [--eps E] "
       "[--amplitude-over-d A] [--contact-time T] [--kernel-override NAME=VALUE ...] "
-      "[--discretisation lagrangian|eulerian]\n",
+      "[--discretisation lagrangian|eulerian] [--contact-events]\n",
       why);
   std::exit(2);
 }
@@ -381,6 +383,8 @@ int main(int argc, char** argv) try {
       o.nodes_for[v.substr(0, c)] = parse_list(v.substr(c + 1), to_i);
     } else if (a == "--rtol")
       o.rtol = parse_list(next(), to_d);
+    else if (a == "--contact-events")
+      o.scene.contact_events = true;
     else if (a == "--dt-over-tc")
       o.dt_over_tc = parse_list(next(), to_d);
     else if (a == "--gmres-nodes")

@@ -64,10 +64,6 @@ std::vector<KeySpec> case_keys() {
                  "CVODE method: BDF with a banded Jacobian, BDF with GMRES and a band "
                  "preconditioner, or Adams; or verlet, the DEM's fixed-step velocity-Verlet at "
                  "integrator.dt_over_tc (collisional kernel, Lagrangian grid; docs/bsr.md)."),
-      bool_key("bsr.contact_events", false,
-               "Collisional kernel, CVODE methods: stop CVODE at every contact closing and opening "
-               "and the dashpot's switch (root events) and restart it there, so that no step "
-               "straddles a kink of the force (docs/bsr.md, \"how fast\")."),
       real_key("bsr.rtol", 1e-6, 1e-15, 1.0, false, true, "",
                "CVODE relative tolerance (from 1e-15, a few units of double round-off)."),
       real_key("bsr.atol", 1e-12, 0.0, 1.0, true, true, "", "CVODE absolute tolerance (m, m/s)."),

@@ -84,7 +84,6 @@ BsrSettings case_settings(const core::Case& c) {
   s.cvode.atol = c.real("bsr.atol");
   s.cvode.max_steps = 10'000'000;
   s.verlet_step = c.real("integrator.dt_over_tc") * c.real("contact.contact_time");
-  s.contact_events = c.boolean("bsr.contact_events");
   if (s.cvode.method == Method::verlet && s.discretisation != Discretisation::lagrangian)
     throw InputError(
         {"bsr.method = verlet with bsr.discretisation = " + to_string(s.discretisation) +

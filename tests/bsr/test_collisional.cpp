@@ -265,10 +265,10 @@ TEST(Collisional, VerletBouncesWithTheClosedFormRestitution) {
   }
 }
 
-// bsr.contact_events (CVODE stopped and restarted at every closing, opening and dashpot switch)
-// against the same references: the plain CVODE run's tau_r and the closed-form restitution of each
-// flight-to-flight energy ratio, both to CVODE's tolerance (docs/bsr.md, "how fast": the events
-// cost steps rather than save them).
+// Root events (BsrSettings::contact_events: CVODE stopped and restarted at every closing, opening
+// and dashpot switch) against the same references: the plain CVODE run's tau_r and the closed-form
+// restitution of each flight-to-flight energy ratio, both to CVODE's tolerance (docs/bsr.md, "how
+// fast": here they save steps, at N = 20 they cost 4 times as many).
 TEST(Collisional, ContactEventsBounceWithTheClosedFormRestitution) {
   BsrSettings s = settings(1, 1);
   const BsrResult plain = run_bsr(s, steel(0.9), core::HalfSine(30.0, 2.0 * kD));

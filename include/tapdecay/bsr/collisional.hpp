@@ -131,10 +131,10 @@ class CollisionalColumn {
     const double w2 = k_row / mu_, gamma = c_row / mu_;
     return (std::sqrt(gamma * gamma + 4.0 * w2) - gamma) / w2;
   }
-  // The switching functions of the one-sided law's kinks, for CVODE's root finding (bsr.contact_
-  // events): per contact and for the base the overlap delta (closing, opening) and, while it is
-  // positive, the normal velocity v_n (the dashpot's switch; +1 out of contact, where it does not
-  // act).
+  // The switching functions of the one-sided law's kinks, for CVODE's root finding
+  // (BsrSettings::contact_events): per contact and for the base the overlap delta (closing,
+  // opening) and, while it is positive, the normal velocity v_n (the dashpot's switch; +1 out of
+  // contact, where it does not act).
   std::size_t switching_count() const { return 2 * (n_ / per_); }
   void switching_functions(BaseMotion b, std::span<const double> y, std::span<double> g) const {
     const double dw = wall_overlap(b, y);
@@ -233,7 +233,7 @@ class CollisionalModel : public LabFrameNodes {
     return y[2 * (col_.nodes() - 1)] - y[0] + col_.spacing();
   }
   double power(BaseMotion b, std::span<const double> y) const { return col_.power(b, y); }
-  // For bsr.contact_events and bsr.method = verlet (engine.hpp).
+  // For the root events (BsrSettings::contact_events) and bsr.method = verlet (engine.hpp).
   std::size_t switching_count() const { return col_.switching_count(); }
   void switching_functions(BaseMotion b, std::span<const double> y, std::span<double> g) const {
     col_.switching_functions(b, y, g);

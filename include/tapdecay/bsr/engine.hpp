@@ -159,7 +159,7 @@ class BsrEngine {
                     cv_->worst_component());
     }
     evaluate();
-    if (cv_->at_root()) {  // a kink of the contact law (bsr.contact_events): a fresh start there
+    if (cv_->at_root()) {  // a kink of the contact law (BsrSettings::contact_events): a fresh start
       add(tap_stats_, cv_->stats());
       cv_->initialize(t_, y_);
     }
@@ -332,7 +332,7 @@ class BsrEngine {
     segment_closed_ = true;
   }
 
-  // bsr.contact_events: the model's switching functions as CVODE's roots (tap only).
+  // BsrSettings::contact_events: the model's switching functions as CVODE's roots (tap only).
   void configure_events() {
     if (!s_.contact_events) return;
     if constexpr (requires(BaseMotion b, std::span<const double> y, std::span<double> g) {
@@ -340,7 +340,7 @@ class BsrEngine {
                   }) {
       if (verlet_)
         throw InputError(
-            {"bsr.contact_events = true: root events need a CVODE method (allowed "
+            {"contact_events: root events need a CVODE method (allowed "
              "with bsr.method = bdf_band, bdf_gmres, adams; not verlet)"});
       opt_.root_count = static_cast<int>(model_.switching_count());
       opt_.roots = [this](double t, std::span<const double> y, std::span<double> g) {
@@ -348,7 +348,7 @@ class BsrEngine {
       };
     } else {
       throw InputError(
-          {"bsr.contact_events = true: only with bsr.kernel = collisional on the "
+          {"contact_events: only with bsr.kernel = collisional on the "
            "Lagrangian grid (allowed: false)"});
     }
   }
@@ -381,15 +381,14 @@ class BsrEngine {
   // biased e by -0.1 % and the single ball's tau_r by -2 % at t_c/50; docs/bsr.md),
   // the last one shortened to end on the segment's end; or, in a free flight after the tap, one
   // exact ballistic step to 1.5 dt before the first contact can close (Verlet under gravity alone
-  // is exact for any step), no farther than the next sample time. Eq. 17's work: each
-  // each half kick's non-conservative forces times its mean velocity (kick_power).
+  // is exact for any step), no farther than the next sample time. Eq. 17's work: each half
+  // kick's non-conservative forces times its mean velocity (kick_power).
   void verlet_advance(double t_stop) {
     constexpr int substeps = 25;  // t_c/2 per advance() at dt = t_c/50: the rest monitor's cadence
     if (segment_ == 1) {
       const double horizon = model_.flight_horizon(base_at(t_), y_);
-      // Land 1.5 dt before the closing: the contact then begins half a step before a step's end,
-      // where velocity-Verlet's kick intervals cover it exactly (no first-order restitution
-      // error; landing on a step's end would bias every landing the same way).
+      // Land 1.5 dt before the closing, so that the contact begins half a step before a step's
+      // end (a fixed phase, the same for every landing; 1 dt measured no better).
       double jump = std::min(horizon - 1.5 * dt_, t_stop - t_);
       if (s_.sample_interval > 0.0)
         jump =
@@ -442,7 +441,7 @@ class BsrEngine {
     if (budget_ && !first_ && !verlet_) {
       static constexpr double gx[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
       static constexpr double gw[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
-      // A root return (bsr.contact_events) ends inside CVODE's last step: the part since the
+      // A root return (contact_events) ends inside CVODE's last step: the part since the
       // previous return.
       const double h = cv_->at_root() ? t_ - t_before_ : cv_->last_step();
       for (int q = 0; q < 3; ++q) {

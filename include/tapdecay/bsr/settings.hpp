@@ -35,9 +35,12 @@ struct BsrSettings {
   BaseTreatment base = BaseTreatment::wall_kernel;        // lagrangian.hpp
   double grid_height = 0.0;  // m, Eulerian only; 0: column + 1.5 x the apex of a 2 v_peak launch
   double gravity = 9.81;
-  CvodeOptions cvode;                // band widths are set from the kernel's support
-  double verlet_step = 0.0;          // s, cvode.method = verlet; 0: t_c/50
-  bool contact_events = false;       // the collisional law's kinks as CVODE root events
+  CvodeOptions cvode;        // band widths are set from the kernel's support
+  double verlet_step = 0.0;  // s, cvode.method = verlet; 0: t_c/50
+  // The collisional law's kinks as CVODE root events (docs/bsr.md, "how fast": measured, they do
+  // not pay; not a case key, so that run files and case hashes stay as they were: the work-
+  // precision bench's --contact-events and the tests set it).
+  bool contact_events = false;
   double relax_time = 0.05;          // s, relaxation under gravity with extra damping
   double relax_damping = 0.0;        // 1/s; 0: chosen from the column's slowest wave
   double relax_kinetic_tol = 1e-14;  // fraction of M g d
