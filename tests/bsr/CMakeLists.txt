@@ -9,3 +9,4 @@ tapdecay_test(bsr_kernel_sum_test SOURCES test_kernel_sum.cpp LIBS tapdecay_bsr 
 tapdecay_test(bsr_kernel_sum_density_test SOURCES test_kernel_sum_density.cpp LIBS tapdecay_bsr LABEL unit)
 tapdecay_test(bsr_eulerian_collisional_test SOURCES test_eulerian_collisional.cpp LIBS tapdecay_bsr LABEL physics)
 tapdecay_test(bsr_eulerian_collisional_protocol_test SOURCES test_eulerian_collisional_protocol.cpp LIBS tapdecay_bsr LABEL long TIMEOUT 1200)
+tapdecay_test(bsr_grid_eulerian_test SOURCES test_grid_eulerian.cpp LIBS tapdecay_bsr LABEL physics)
