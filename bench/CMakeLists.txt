@@ -15,6 +15,9 @@ target_link_libraries(tapdecay_bsr_restitution PRIVATE tapdecay_bsr tapdecay_war
 # The 2D/3D continuum kernel sum: FFT against the direct sums (docs/bsr.md).
 add_executable(tapdecay_bsr_kernel_sum bsr_kernel_sum.cpp)
 target_link_libraries(tapdecay_bsr_kernel_sum PRIVATE tapdecay_bsr tapdecay_warnings)
+# The 2D/3D Eulerian solver: cost per rhs and per simulated time, Adams against BDF + GMRES.
+add_executable(tapdecay_bsr_grid_eulerian bsr_grid_eulerian.cpp)
+target_link_libraries(tapdecay_bsr_grid_eulerian PRIVATE tapdecay_bsr tapdecay_warnings)
 
 # The collisional_eulerian kernel: restitution at d/8-d/32 and the Eq. 17 budget split (docs/bsr.md).
 add_executable(tapdecay_bsr_eulerian_collisional bsr_eulerian_collisional.cpp)
