@@ -149,6 +149,13 @@ struct GridFrame {
       : position(b.position), velocity(b.velocity), acceleration(b.acceleration) {}
 };
 
+namespace eulerian_detail {
+// The base's force and energy per unit mass of a cell (packed_wall_average, eulerian_impl.hpp).
+struct WallAverage {
+  double theta = 0.0, potential = 0.0;
+};
+}  // namespace eulerian_detail
+
 template <class K>
 class EulerianColumn {
  public:
@@ -199,11 +206,9 @@ class EulerianColumn {
   std::string last_failure() const { return failure_; }
 
  private:
-  struct WallAverage {
-    double theta = 0.0, potential = 0.0;  // the base's force and energy per unit mass of cell k
-  };
-  // u: the cell's velocity relative to the wall.
-  WallAverage wall_average(double wall, std::span<const double> y, std::size_t k, double u) const;
+  // The base's mean force and energy per unit mass of cell k; u: its velocity relative to the wall.
+  eulerian_detail::WallAverage wall_average(double wall, std::span<const double> y, std::size_t k,
+                                            double u) const;
   // The lowest face that mass crosses (the base floor; 0 with the mirror).
   std::size_t floor_face(const GridFrame& frame) const;
   // The base's force per unit mass on every cell, after velocities(): base_cons_ from the

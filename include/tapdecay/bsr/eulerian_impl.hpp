@@ -52,6 +52,29 @@ inline EulerianGrid validated(EulerianGrid g) {
   return g;
 }
 
+// The wall kernel's mean over the material of a cell whose upper face is `top` above the base
+// (eulerian.hpp, "The base"): the material occupies [top - l, top], packed against the upper face
+// at the density rho_ref of the cell above where that is denser, l = dz rho/rho_ref. Two-point
+// Gauss-Legendre on [top - l, min(top, h_c)], where theta is linear and phi_w quadratic in h
+// (exact), divided by l. Shared by the 1D column and every column of the 2D/3D grid.
+template <class Wall>
+WallAverage packed_wall_average(const Wall& wall, double top, double dz, double rho, double rho_ref,
+                                double u) {
+  const double hc = wall.support();
+  if (top - dz >= hc) return {};           // the whole cell is above the base's support
+  if (!(rho > 0.0) || !(rho_ref > 0.0)) {  // no material: the value at the top of the cell
+    return {wall.theta(top, u), wall.potential(top)};
+  }
+  const double l = dz * rho / rho_ref;
+  const double bottom = top - l, upper = std::min(top, hc);
+  if (bottom >= upper) return {};
+  const double half = 0.5 * (upper - bottom), mid = 0.5 * (upper + bottom);
+  const double x = half / std::sqrt(3.0);
+  const double scale = half / l;
+  return {scale * (wall.theta(mid - x, u) + wall.theta(mid + x, u)),
+          scale * (wall.potential(mid - x) + wall.potential(mid + x))};
+}
+
 }  // namespace eulerian_detail
 
 template <class K>
@@ -100,30 +123,12 @@ void EulerianColumn<K>::velocities(std::span<const double> y) const {
 }
 
 template <class K>
-typename EulerianColumn<K>::WallAverage EulerianColumn<K>::wall_average(double wall,
-                                                                        std::span<const double> y,
-                                                                        std::size_t k,
-                                                                        double u) const {
-  // The material of cell k occupies [top - l, top] (heights above the base), packed against the
-  // cell's upper face at the density of the cell above where that is denser: l = dz rho_k/rho_ref.
+eulerian_detail::WallAverage EulerianColumn<K>::wall_average(double wall, std::span<const double> y,
+                                                             std::size_t k, double u) const {
   const double top = (static_cast<double>(k) + 1.0) * dz_ - wall;
-  const double hc = wall_.support();
-  if (top - dz_ >= hc) return {};  // the whole cell is above the base's support
   const double rho = y[2 * k];
   const double rho_ref = std::max(rho, k + 1 < n_ ? y[2 * (k + 1)] : rho);
-  if (!(rho > 0.0) || !(rho_ref > 0.0)) {  // no material: the value at the top of the cell
-    return {wall_.theta(top, u), wall_.potential(top)};
-  }
-  const double l = dz_ * rho / rho_ref;
-  const double bottom = top - l, upper = std::min(top, hc);
-  if (bottom >= upper) return {};
-  // Two-point Gauss-Legendre on [bottom, min(top, h_c)], where theta is linear and phi_w quadratic
-  // in h (exact), divided by l: the mean over the material interval.
-  const double half = 0.5 * (upper - bottom), mid = 0.5 * (upper + bottom);
-  const double x = half / std::sqrt(3.0);
-  const double scale = half / l;
-  return {scale * (wall_.theta(mid - x, u) + wall_.theta(mid + x, u)),
-          scale * (wall_.potential(mid - x) + wall_.potential(mid + x))};
+  return eulerian_detail::packed_wall_average(wall_, top, dz_, rho, rho_ref, u);
 }
 
 template <class K>

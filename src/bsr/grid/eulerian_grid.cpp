@@ -208,23 +208,12 @@ typename EulerianBox<K>::WallAverage EulerianBox<K>::base_average(double wall,
                                                                   std::span<const double> y,
                                                                   std::size_t c0, std::size_t k,
                                                                   double u) const {
-  const int z = grid_.dim - 1;
-  const std::size_t nz = grid_.cells[z];
-  const double hz = grid_.spacing[z];
+  const std::size_t nz = grid_.cells[grid_.dim - 1];
+  const double hz = grid_.spacing[grid_.dim - 1];
   const double top = (static_cast<double>(k) + 1.0) * hz - wall;
-  const double hc = base_.support();
-  if (top - hz >= hc) return {};
   const double rho = y[nv_ * (c0 + k)];
   const double rho_ref = std::max(rho, k + 1 < nz ? y[nv_ * (c0 + k + 1)] : rho);
-  if (!(rho > 0.0) || !(rho_ref > 0.0)) return {base_.theta(top, u), base_.potential(top)};
-  const double l = hz * rho / rho_ref;
-  const double bottom = top - l, upper = std::min(top, hc);
-  if (bottom >= upper) return {};
-  const double half = 0.5 * (upper - bottom), mid = 0.5 * (upper + bottom);
-  const double x = half / std::sqrt(3.0);
-  const double scale = half / l;
-  return {scale * (base_.theta(mid - x, u) + base_.theta(mid + x, u)),
-          scale * (base_.potential(mid - x) + base_.potential(mid + x))};
+  return eulerian_detail::packed_wall_average(base_, top, hz, rho, rho_ref, u);
 }
 
 // eulerian_impl.hpp's base_forces on one column (the same steps, the same order): the upwind

@@ -153,9 +153,7 @@ class EulerianBox {
   // The 1D base of eulerian_impl.hpp on the column starting at cell c0 (z stride 1).
   void base_forces(const GridFrame& frame, std::span<const double> y, std::size_t c0);
   double base_energy(const GridFrame& frame, std::span<const double> y, std::size_t c0) const;
-  struct WallAverage {
-    double theta = 0.0, potential = 0.0;
-  };
+  using WallAverage = eulerian_detail::WallAverage;
   WallAverage base_average(double wall, std::span<const double> y, std::size_t c, std::size_t k,
                            double u) const;
   // Side walls: the mean force and energy per unit mass of a cell spanning the distances
