@@ -75,6 +75,66 @@ WallAverage packed_wall_average(const Wall& wall, double top, double dz, double 
           scale * (wall.potential(mid - x) + wall.potential(mid + x))};
 }
 
+// packed_wall_average on cell k of a column of n cells of width dz, rho(k) its density (kg/m^D),
+// the base's contact surface `wall` above the column's z = 0.
+template <class Wall, class Rho>
+WallAverage cell_wall_average(const Wall& wall, double wall_height, double dz, std::size_t n,
+                              const Rho& rho, std::size_t k, double u) {
+  const double top = (static_cast<double>(k) + 1.0) * dz - wall_height;
+  const double r = rho(k);
+  const double r_ref = std::max(r, k + 1 < n ? rho(k + 1) : r);
+  return packed_wall_average(wall, top, dz, r, r_ref, u);
+}
+
+// The base's force per unit mass on the cells of one column (eulerian.hpp, "The base"), for the
+// 1D column and every column of the 2D/3D grid: psi_k = (1/dz) dE_w/d rho_k of the packed-material
+// base energy E_w = sum_k rho_ref,k I(b_k, top_k) (b = top - l, l = dz rho_k/rho_ref, rho_ref =
+// max(rho_k, rho_k+1)), J/kg; the conservative force minus the upwind difference of psi across
+// the open face the cell's outflow crosses, blended smoothly over |u| ~ 1 mm/s so that the
+// right-hand side stays continuous (its power differs from -dE_w/dt only for |u| below that
+// scale); the viscous force the dashpot's mean over the cell's material. rho(k) and u(k) are the
+// cells' density and velocity, floor the lowest face mass crosses; psi is overwritten, cons and
+// visc are written from floor to the last cell within the base's support (and one above).
+template <class Wall, class Rho, class U>
+void packed_base_forces(const Wall& wall, const GridFrame& frame, std::size_t n, double dz,
+                        std::size_t floor, const Rho& rho, const U& u, double* psi, double* cons,
+                        double* visc) {
+  const double hc = wall.support();
+  // Integral of phi_w over [b, top] within the support (Simpson: exact, phi_w is quadratic).
+  auto integral = [&](double b, double top) {
+    const double t = std::min(top, hc);
+    if (!(b < t)) return 0.0;
+    return (t - b) / 6.0 *
+           (wall.potential(b) + 4.0 * wall.potential(0.5 * (b + t)) + wall.potential(t));
+  };
+  std::fill(psi, psi + n, 0.0);
+  std::size_t last = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double top = (static_cast<double>(k) + 1.0) * dz - frame.wall;
+    if (top - dz >= hc) break;
+    last = k + 1;
+    const double r = std::max(rho(k), 0.0);
+    const double next = k + 1 < n ? std::max(rho(k + 1), 0.0) : 0.0;
+    if (next > r) {
+      const double l = dz * r / next, b = top - l;
+      psi[k] += wall.potential(b);
+      if (k + 1 < n) psi[k + 1] += (integral(b, top) - l * wall.potential(b)) / dz;
+    } else {
+      psi[k] += integral(top - dz, top) / dz;
+    }
+  }
+  constexpr double u_blend = 1e-3;  // m/s
+  for (std::size_t k = floor; k < std::min(last + 1, n); ++k) {
+    const double up = k + 1 < n ? psi[k + 1] - psi[k] : -psi[k];
+    const double down = k > floor ? psi[k] - psi[k - 1] : 0.0;
+    const double s = 0.5 * (1.0 + std::tanh(u(k) / u_blend));
+    cons[k] = -(s * up + (1.0 - s) * down) / dz;
+    const double w = u(k) - frame.wall_velocity;
+    visc[k] = cell_wall_average(wall, frame.wall, dz, n, rho, k, w).theta -
+              cell_wall_average(wall, frame.wall, dz, n, rho, k, 0.0).theta;
+  }
+}
+
 }  // namespace eulerian_detail
 
 template <class K>
@@ -125,10 +185,8 @@ void EulerianColumn<K>::velocities(std::span<const double> y) const {
 template <class K>
 eulerian_detail::WallAverage EulerianColumn<K>::wall_average(double wall, std::span<const double> y,
                                                              std::size_t k, double u) const {
-  const double top = (static_cast<double>(k) + 1.0) * dz_ - wall;
-  const double rho = y[2 * k];
-  const double rho_ref = std::max(rho, k + 1 < n_ ? y[2 * (k + 1)] : rho);
-  return eulerian_detail::packed_wall_average(wall_, top, dz_, rho, rho_ref, u);
+  return eulerian_detail::cell_wall_average(
+      wall_, wall, dz_, n_, [&](std::size_t j) { return y[2 * j]; }, k, u);
 }
 
 template <class K>
@@ -144,45 +202,9 @@ void EulerianColumn<K>::base_forces(const GridFrame& frame, std::span<const doub
   std::fill(base_cons_.begin(), base_cons_.end(), 0.0);
   std::fill(base_visc_.begin(), base_visc_.end(), 0.0);
   if (grid_.base == BaseTreatment::mirror) return;
-  const double hc = wall_.support();
-  // Integral of phi_w over [b, top] within the support (Simpson: exact, phi_w is quadratic).
-  auto integral = [&](double b, double top) {
-    const double t = std::min(top, hc);
-    if (!(b < t)) return 0.0;
-    return (t - b) / 6.0 *
-           (wall_.potential(b) + 4.0 * wall_.potential(0.5 * (b + t)) + wall_.potential(t));
-  };
-  // E_w = sum_k rho_ref,k I(b_k, top_k) (the packed material of "The base": b = top - l,
-  // l = dz rho_k/rho_ref, rho_ref = max(rho_k, rho_k+1)); psi_k = (1/dz) dE_w/d rho_k, J/kg.
-  std::size_t last = 0;
-  for (std::size_t k = 0; k < n_; ++k) {
-    const double top = (static_cast<double>(k) + 1.0) * dz_ - frame.wall;
-    if (top - dz_ >= hc) break;
-    last = k + 1;
-    const double rho = std::max(y[2 * k], 0.0);
-    const double next = k + 1 < n_ ? std::max(y[2 * (k + 1)], 0.0) : 0.0;
-    if (next > rho) {
-      const double l = dz_ * rho / next, b = top - l;
-      psi_[k] += wall_.potential(b);
-      if (k + 1 < n_) psi_[k + 1] += (integral(b, top) - l * wall_.potential(b)) / dz_;
-    } else {
-      psi_[k] += integral(top - dz_, top) / dz_;
-    }
-  }
-  // Force per unit mass: minus the upwind difference of psi across the open face the cell's
-  // outflow crosses, blended smoothly over |u| ~ 1 mm/s so that the right-hand side stays
-  // continuous (its power differs from -dE_w/dt only for |u| below that scale).
-  const std::size_t floor = floor_face(frame);
-  constexpr double u_blend = 1e-3;  // m/s
-  for (std::size_t k = floor; k < std::min(last + 1, n_); ++k) {
-    const double up = k + 1 < n_ ? psi_[k + 1] - psi_[k] : -psi_[k];
-    const double down = k > floor ? psi_[k] - psi_[k - 1] : 0.0;
-    const double s = 0.5 * (1.0 + std::tanh(u_[k] / u_blend));
-    base_cons_[k] = -(s * up + (1.0 - s) * down) / dz_;
-    const double w = u_[k] - frame.wall_velocity;
-    base_visc_[k] =
-        wall_average(frame.wall, y, k, w).theta - wall_average(frame.wall, y, k, 0.0).theta;
-  }
+  eulerian_detail::packed_base_forces(
+      wall_, frame, n_, dz_, floor_face(frame), [&](std::size_t k) { return y[2 * k]; },
+      [&](std::size_t k) { return u_[k]; }, psi_.data(), base_cons_.data(), base_visc_.data());
 }
 
 template <class K>

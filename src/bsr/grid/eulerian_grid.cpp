@@ -208,58 +208,22 @@ typename EulerianBox<K>::WallAverage EulerianBox<K>::base_average(double wall,
                                                                   std::span<const double> y,
                                                                   std::size_t c0, std::size_t k,
                                                                   double u) const {
-  const std::size_t nz = grid_.cells[grid_.dim - 1];
-  const double hz = grid_.spacing[grid_.dim - 1];
-  const double top = (static_cast<double>(k) + 1.0) * hz - wall;
-  const double rho = y[nv_ * (c0 + k)];
-  const double rho_ref = std::max(rho, k + 1 < nz ? y[nv_ * (c0 + k + 1)] : rho);
-  return eulerian_detail::packed_wall_average(base_, top, hz, rho, rho_ref, u);
+  return eulerian_detail::cell_wall_average(
+      base_, wall, grid_.spacing[grid_.dim - 1], grid_.cells[grid_.dim - 1],
+      [&](std::size_t j) { return y[nv_ * (c0 + j)]; }, k, u);
 }
 
-// eulerian_impl.hpp's base_forces on one column (the same steps, the same order): the upwind
-// chemical potential of the packed-material base energy and the dashpot's mean.
+// The 1D column's base force (eulerian_detail::packed_base_forces) on the column starting at c0.
 template <PairKernel K>
 void EulerianBox<K>::base_forces(const GridFrame& frame, std::span<const double> y,
                                  std::size_t c0) {
   Work& w = *work_;
   const int z = grid_.dim - 1;
-  const std::size_t nz = grid_.cells[z];
-  const double hz = grid_.spacing[z], hc = base_.support();
-  auto integral = [&](double b, double top) {
-    const double t = std::min(top, hc);
-    if (!(b < t)) return 0.0;
-    return (t - b) / 6.0 *
-           (base_.potential(b) + 4.0 * base_.potential(0.5 * (b + t)) + base_.potential(t));
-  };
-  double* psi = w.psi.data() + c0;
-  std::fill(psi, psi + nz, 0.0);
-  std::size_t last = 0;
-  for (std::size_t k = 0; k < nz; ++k) {
-    const double top = (static_cast<double>(k) + 1.0) * hz - frame.wall;
-    if (top - hz >= hc) break;
-    last = k + 1;
-    const double rho = std::max(y[nv_ * (c0 + k)], 0.0);
-    const double next = k + 1 < nz ? std::max(y[nv_ * (c0 + k + 1)], 0.0) : 0.0;
-    if (next > rho) {
-      const double l = hz * rho / next, b = top - l;
-      psi[k] += base_.potential(b);
-      if (k + 1 < nz) psi[k + 1] += (integral(b, top) - l * base_.potential(b)) / hz;
-    } else {
-      psi[k] += integral(top - hz, top) / hz;
-    }
-  }
-  const std::size_t floor = floor_face(frame);
-  constexpr double u_blend = 1e-3;  // m/s, as eulerian_impl.hpp
-  for (std::size_t k = floor; k < std::min(last + 1, nz); ++k) {
-    const std::size_t c = c0 + k;
-    const double up = k + 1 < nz ? psi[k + 1] - psi[k] : -psi[k];
-    const double down = k > floor ? psi[k] - psi[k - 1] : 0.0;
-    const double s = 0.5 * (1.0 + std::tanh(w.u[z][c] / u_blend));
-    w.base_cons[c] = -(s * up + (1.0 - s) * down) / hz;
-    const double wv = w.u[z][c] - frame.wall_velocity;
-    w.base_visc[c] = base_average(frame.wall, y, c0, k, wv).theta -
-                     base_average(frame.wall, y, c0, k, 0.0).theta;
-  }
+  eulerian_detail::packed_base_forces(
+      base_, frame, grid_.cells[z], grid_.spacing[z], floor_face(frame),
+      [&](std::size_t k) { return y[nv_ * (c0 + k)]; },
+      [&](std::size_t k) { return w.u[z][c0 + k]; }, w.psi.data() + c0, w.base_cons.data() + c0,
+      w.base_visc.data() + c0);
 }
 
 template <PairKernel K>
