@@ -75,19 +75,19 @@ if want sweep; then
   $py bench/bsr_collisional_sweep.py "$runs/bsr_collisional/runs" --dem "$runs/fig2b/results.csv" \
     --tapdecay $exe --json $res/bsr_collisional_sweep.json > $res/bsr_collisional_sweep.md
 fi
+# One ensemble case: its sweep, then its tables and Eq. 5 fits against fig2b's ensembles.
+ensemble_sweep() {
+  $exe sweep "cases/$1.toml" --set output.directory="$runs" -j "$jobs" -q
+  $py bench/bsr_collisional_sweep.py "$runs/$1/runs" --dem "$runs/fig2b/results.csv" \
+    --tapdecay $exe --json "$res/$1.json" > "$res/$1.md"
+}
 if want ensemble; then
   step ensemble
-  $exe sweep cases/bsr_collisional_ensemble.toml --set output.directory="$runs" -j "$jobs" -q
-  $py bench/bsr_collisional_sweep.py "$runs/bsr_collisional_ensemble/runs" \
-    --dem "$runs/fig2b/results.csv" --tapdecay $exe --json $res/bsr_collisional_ensemble.json \
-    > $res/bsr_collisional_ensemble.md
+  ensemble_sweep bsr_collisional_ensemble
 fi
 if want fast; then
   step "fast ensembles"
-  $exe sweep cases/bsr_collisional_ensemble_fast.toml --set output.directory="$runs" -j "$jobs" -q
-  $py bench/bsr_collisional_sweep.py "$runs/bsr_collisional_ensemble_fast/runs" \
-    --dem "$runs/fig2b/results.csv" --tapdecay $exe --json $res/bsr_collisional_ensemble_fast.json \
-    > $res/bsr_collisional_ensemble_fast.md
+  ensemble_sweep bsr_collisional_ensemble_fast
 fi
 if want wp; then
   step "wp (N = 20)"
