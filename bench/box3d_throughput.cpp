@@ -37,17 +37,14 @@
 #include "tapdecay/dem/box3d.hpp"
 #include "tapdecay/dem/run.hpp"
 
+#include "bench_clock.hpp"
+
 using namespace tapdecay;
 
 namespace {
 
-// CPU seconds of the whole process (all threads): on a shared machine the wall time also counts
-// the time other processes held the cores; per-core throughput is quoted against this.
-double cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
+// Per-core throughput is quoted against the CPU seconds of the whole process (all threads).
+using bench_clock::process_cpu_seconds;
 
 // The bed's mean state: what both codes must agree on within chaos.
 struct MeanState {
@@ -100,14 +97,14 @@ Timed timed_run(const dem::DemParameters& p, const dem::Box3D<false>::State& set
   const double dt = p.dt, end = tap->end_time();
   double s2, sz, sv;
   Timed r;
-  const double c0 = cpu_seconds();
+  const double c0 = process_cpu_seconds();
   const auto t0 = clock::now();
   for (int k = 0; k < settled_steps; ++k)
     r.contacts = dem::verlet_step(box, {}, dt, s2, sz, sv).active;
   const auto t1 = clock::now();
-  const double c1 = cpu_seconds();
+  const double c1 = process_cpu_seconds();
   r.after_settled = mean_state(box);  // outside the timing
-  const double c2 = cpu_seconds();
+  const double c2 = process_cpu_seconds();
   const auto t2 = clock::now();
   for (int k = 1; k <= tapped_steps; ++k) {
     const double t = k * dt;
@@ -116,7 +113,7 @@ Timed timed_run(const dem::DemParameters& p, const dem::Box3D<false>::State& set
     dem::verlet_step(box, b, dt, s2, sz, sv);
   }
   const auto t3 = clock::now();
-  r.cpu = (c1 - c0) + (cpu_seconds() - c2);
+  r.cpu = (c1 - c0) + (process_cpu_seconds() - c2);
   r.ws = std::chrono::duration<double>(t1 - t0).count();
   r.wt = std::chrono::duration<double>(t3 - t2).count();
   r.builds = static_cast<long long>(box.list_builds());

@@ -57,44 +57,19 @@
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/core/tap.hpp"
 
+#include "bench_clock.hpp"
+
 namespace {
 
 using namespace tapdecay;
-using clock_type = std::chrono::steady_clock;
+using bench_clock::clock_type;
 
 constexpr double kDiameter = 0.005, kDensity = 7850.0;
 
-double seconds_since(clock_type::time_point t0) {
-  return std::chrono::duration<double>(clock_type::now() - t0).count();
-}
-
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-// Busy CPU seconds of the whole machine (/proc/stat); with the CPU time of this process and its
-// children it tells how many cores other processes kept busy. NAN where /proc is absent.
-double machine_busy_seconds() {
-  std::ifstream f("/proc/stat");
-  std::string cpu;
-  double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  if (!(f >> cpu) || cpu != "cpu") return NAN;
-  for (double& x : v)
-    if (!(f >> x)) return NAN;
-  return (v[0] + v[1] + v[2] + v[5] + v[6] + v[7]) / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
-
-double own_cpu_seconds() {  // this process and its waited-for children
-  rusage a{}, b{};
-  getrusage(RUSAGE_SELF, &a);
-  getrusage(RUSAGE_CHILDREN, &b);
-  auto sec = [](const timeval& t) {
-    return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
-  };
-  return sec(a.ru_utime) + sec(a.ru_stime) + sec(b.ru_utime) + sec(b.ru_stime);
-}
+using bench_clock::machine_busy_seconds;
+using bench_clock::own_cpu_seconds;
+using bench_clock::seconds_since;
+using bench_clock::thread_cpu_seconds;
 
 std::string quote(const std::string& s) {
   std::string o = "\"";

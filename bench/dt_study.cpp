@@ -44,44 +44,19 @@
 #include "tapdecay/dem/column1d.hpp"
 #include "tapdecay/dem/run.hpp"
 
+#include "bench_clock.hpp"
+
 namespace {
 
 using namespace tapdecay;
-using clock_type = std::chrono::steady_clock;
+using bench_clock::clock_type;
 
 constexpr double kDiameter = 0.005, kDensity = 7850.0, kTc = 1e-5;
 
-double seconds_since(clock_type::time_point t0) {
-  return std::chrono::duration<double>(clock_type::now() - t0).count();
-}
-
-// CPU time of the calling thread (POSIX): on a shared machine it shows what a run cost even when
-// the wall time includes waiting for a core.
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-// Busy CPU seconds of the whole machine (all processes, all cores) from /proc/stat, and this
-// process's CPU seconds: their difference over a phase tells how many cores other processes kept
-// busy, i.e. whether the wall times were measured on a shared machine. NAN where /proc is absent.
-double machine_busy_seconds() {
-  std::ifstream f("/proc/stat");
-  std::string cpu;
-  double v[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  if (!(f >> cpu) || cpu != "cpu") return NAN;
-  for (double& x : v)
-    if (!(f >> x)) return NAN;
-  const double busy = v[0] + v[1] + v[2] + v[5] + v[6] + v[7];  // all but idle and iowait
-  return busy / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
-
-double process_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+using bench_clock::machine_busy_seconds;
+using bench_clock::process_cpu_seconds;
+using bench_clock::seconds_since;
+using bench_clock::thread_cpu_seconds;
 
 // ---------------------------------------------------------------------------------------------
 // (a) single collisions
