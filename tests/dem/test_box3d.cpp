@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "support/dem_ensemble.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/error.hpp"
 #include "tapdecay/dem/box3d.hpp"
@@ -21,26 +22,7 @@ DemParameters params(const std::vector<std::string>& sets) {
   return dem_parameters(core::Case::from_string("", "test", sets));
 }
 
-struct Stats {
-  double mean = 0, sd = 0;
-};
-Stats ensemble(const std::vector<std::string>& sets, int members) {
-  std::vector<double> t;
-  for (int k = 0; k < members; ++k) {
-    auto s = sets;
-    char shift[64];
-    std::snprintf(shift, sizeof shift, "tap.amplitude_relative_shift=%.3e", k * 1e-9);
-    s.push_back(shift);
-    const TapResult r = run_dem(params(s));
-    EXPECT_TRUE(r.at_rest);
-    t.push_back(r.tau_r);
-  }
-  Stats st;
-  for (double x : t) st.mean += x / members;
-  for (double x : t) st.sd += members > 1 ? (x - st.mean) * (x - st.mean) / (members - 1) : 0.0;
-  st.sd = std::sqrt(st.sd);
-  return st;
-}
+using test_support::rest_time_ensemble;
 
 TEST(Box3D, OneColumnBoxReproducesThe1DEngine) {
   // A box of L1 = L2 = d with frictionless elastic side walls holds one column: the same physics
@@ -54,7 +36,7 @@ TEST(Box3D, OneColumnBoxReproducesThe1DEngine) {
     for (const char* s : {"scene.type=box3d", "scene.width_x_over_d=1", "scene.width_y_over_d=1"})
       box.push_back(s);
     const int members = n == 1 ? 1 : 10;
-    const Stats a = ensemble(base, members), b = ensemble(box, members);
+    const auto a = rest_time_ensemble(base, members), b = rest_time_ensemble(box, members);
     std::printf("N = %d: column1d tau_r = %.6f +- %.6f s, box3d L = d %.6f +- %.6f s (%+.3f %%)\n",
                 n, a.mean, a.sd, b.mean, b.sd, 100.0 * (b.mean / a.mean - 1.0));
     // N = 1 is not chaotic, but the phase at which each contact starts moves with round-off: the

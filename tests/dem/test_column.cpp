@@ -1,6 +1,7 @@
 // The tapped column against independent references: the static equilibrium, the closed-form
 // bouncing ball (N = 1), energy conservation at eps = 1, the impulsive launch, and free-flight
-// skipping against plain stepping (ensembles for N > 2, whose tau_r is chaotic), slow taps included.
+// skipping against plain stepping (ensembles for N > 2, whose tau_r is chaotic), slow taps
+// included.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "support/dem_ensemble.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/dem/run.hpp"
 
@@ -19,27 +21,7 @@ DemParameters params(const std::vector<std::string>& sets) {
   return dem_parameters(core::Case::from_string("", "test", sets));
 }
 
-struct Stats {
-  double mean = 0, sem = 0;
-};
-Stats ensemble(std::vector<std::string> sets, int members) {
-  std::vector<double> t;
-  for (int k = 0; k < members; ++k) {
-    auto s = sets;
-    char shift[64];
-    std::snprintf(shift, sizeof shift, "tap.amplitude_relative_shift=%.3e", k * 1e-9);
-    s.push_back(shift);
-    const TapResult r = run_dem(params(s));
-    EXPECT_TRUE(r.at_rest);
-    t.push_back(r.tau_r);
-  }
-  Stats st;
-  for (double x : t) st.mean += x / members;
-  double var = 0;
-  for (double x : t) var += (x - st.mean) * (x - st.mean) / (members - 1);
-  st.sem = std::sqrt(var / members);
-  return st;
-}
+using test_support::rest_time_ensemble;
 
 // Records the energy of each free flight of a single ball: a new flight starts when the sampled
 // velocity has gone up (a bounce) since the previous sample; in flight it only goes down.
@@ -206,7 +188,7 @@ TEST(Column, SkippingMatchesPlainSteppingInEnsembleMeanForSeveralBalls) {
                                            "contact.restitution=0.9", "tap.amplitude_over_d=0.5"};
     auto off = base;
     off.push_back("integrator.skip_free_flight=false");
-    const Stats a = ensemble(base, 6), b = ensemble(off, 6);
+    const auto a = rest_time_ensemble(base, 6), b = rest_time_ensemble(off, 6);
     ASSERT_GT(a.sem, 0.0);
     const double tol = 3.0 * std::hypot(a.sem, b.sem) + 1e-4 * a.mean;
     EXPECT_NEAR(a.mean, b.mean, tol) << "N = " << n;

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "event_driven.hpp"
+#include "support/dem_ensemble.hpp"
 #include "tapdecay/core/case.hpp"
 #include "tapdecay/core/physics.hpp"
 #include "tapdecay/dem/run.hpp"
@@ -175,8 +176,7 @@ struct Member {
 };
 
 Member run_member(int n, double eps, double ad, int k, std::int64_t ed_max_events) {
-  char shift[64];
-  std::snprintf(shift, sizeof shift, "tap.amplitude_relative_shift=%.3e", k * 1e-9);
+  const std::string shift = test_support::member_shift(k);
   Member m;
   m.p = params({"scene.n_particles=" + std::to_string(n),
                 "contact.restitution=" + std::to_string(eps),
