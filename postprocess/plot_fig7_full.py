@@ -107,7 +107,12 @@ def flights(run):
     free = np.abs(a + g) < FREE_FALL_TOL * g
     t_l = run["summary"]["launch_time"]
     segs = [(max(t0, t_l), t1) for t0, t1 in intervals(free, t) if t1 > t_l + 1e-3]
-    return [seg for k, seg in enumerate(segs) if k == 0 or seg[1] - seg[0] >= MIN_FLIGHT]
+    segs = [seg for seg in segs if seg[1] - seg[0] >= MIN_FLIGHT]
+    # The first flight starts at the launch (within 2 samples); a bed braked from the start (by the
+    # side walls' friction) has none: [None, later intervals].
+    if not segs or segs[0][0] > t_l + 2e-3:
+        return [None] + segs
+    return segs
 
 
 def window(run, t0, t1):
@@ -127,7 +132,7 @@ def analyse(run):
            "v_launch_over_v_peak": su["launch_velocity"] / vp, "launch_time_s": su["launch_time"],
            "v_peak": vp, "wall_time_s": su.get("wall_time_s", math.nan)}
     ttot = s["temperature_x"] + s["temperature_y"] + s["temperature_z"]
-    if fl:
+    if fl and fl[0]:
         t0, t1 = fl[0]
         w = window(run, t0, t1)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -140,7 +145,7 @@ def analyse(run):
         row["flight1_open"] = bool(t1 >= t[-1])  # still flying where the samples end
         row["later_flights_s"] = ";".join(f"{b - a:.3f}@{a:.3f}" for a, b in fl[1:6])
     else:
-        row.update(flight1_s=math.nan, later_flights_s="")
+        row.update(flight1_s=math.nan, later_flights_s=";".join(f"{b - a:.3f}@{a:.3f}" for a, b in fl[1:6]))
     # The centre of mass's first bounce: its apex (v_cm falls through 0) and its return (v_cm rises
     # through 0 again: the base has stopped the descent), also for a bed that flies apart as a gas;
     # v_cm averaged over 25 samples, so that one sphere's bounce in a small bed does not count.
@@ -151,13 +156,17 @@ def analyse(run):
         else np.array([], dtype=int)
     row["com_return_s"] = t[up[0] + 1] if up.size else math.nan
     row["z_cm_at_return_over_d"] = s["z_cm"][up[0] + 1] / run["case"]["particles"]["diameter"] if up.size else math.nan
+    # 50 ms after the strike (the bed has left the base): the spread of its velocities and its contacts.
+    i50 = min(int(np.searchsorted(t, 0.05)), t.size - 1)
+    row["spread_50ms_over_v_peak"] = math.sqrt(ttot[i50]) / vp
+    row["contacts_50ms"] = int(s["contacts"][i50])
     # Solid-body phase: from the launch to the first sample where the spread exceeds 1 % of v_peak.
     after = t >= su["launch_time"]
     loose = np.where(after & (np.sqrt(ttot) > SOLID_SPREAD * vp))[0]
     row["solid_until_s"] = t[loose[0]] if loose.size else math.nan
     row["solid_time_s"] = row["solid_until_s"] - su["launch_time"]
     # T_z/T_x after the first landing (the decay of Fig. 5): its median from the landing to the end.
-    if fl:
+    if fl and fl[0]:
         w = t >= fl[0][1]
         with np.errstate(divide="ignore", invalid="ignore"):
             row["Tz_over_Tx_after_landing"] = float(np.nanmedian(s["temperature_z"][w] / s["temperature_x"][w]))
@@ -260,7 +269,7 @@ def plot(full, rows, reduced_pts, fit, red_stats, out):
         with np.errstate(divide="ignore", invalid="ignore"):
             ax[1, 0].plot(s["time"], s["temperature_z"] / s["temperature_x"], ls, color=c, lw=0.6, label=tag)
     ax[0, 0].axhline(1e-5, color="k", ls=":", lw=0.8)
-    ax[0, 0].set(yscale="log", xlabel="t (s)", ylabel="|E(t)|/E0", title="N_L = 10 (4000 spheres, 20 d x 20 d)")
+    ax[0, 0].set(yscale="log", ylim=(1e-6, 10), xlabel="t (s)", ylabel="|E(t)|/E0", title="N_L = 10 (4000 spheres, 20 d x 20 d)")
     ax[0, 0].legend(fontsize=7)
     ax[1, 0].set(yscale="log", xlabel="t (s)", ylabel="T_z/T_x")
     ax[1, 0].axhline(1, color="k", ls=":", lw=0.8)
@@ -277,6 +286,11 @@ def plot(full, rows, reduced_pts, fit, red_stats, out):
         pts = [r["tau_r_s"] for r in rows if r["mu"] == mu and not math.isnan(r["tau_r_s"])]
         if pts:
             ax[0, 1].plot([10] * len(pts), pts, "*", ms=11, color=c, label=f"{lab}, 20 d x 20 d")
+        # A run not at rest yet bounds tau_r from below by the time it has reached.
+        low = [r["end_time_s"] for r in rows if r["mu"] == mu and math.isnan(r["tau_r_s"])]
+        if low:
+            ax[0, 1].plot([r["N_L"] for r in rows if r["mu"] == mu and math.isnan(r["tau_r_s"])], low, "^",
+                          ms=9, color=c, mfc="none", label=f"{lab}, 20 d x 20 d: tau_r > (not at rest yet)")
         for key, (v, ve, f1, fe, _) in red_stats.items():
             if key[0] == mu:
                 ax[1, 1].errorbar(key[1], v, ve, fmt="o", color=c, mfc="none")
