@@ -4,6 +4,7 @@
 // and the registry's refusals. Through the protocol (long): test_eulerian_collisional_protocol.cpp.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -190,6 +191,55 @@ TEST(CollisionalEulerian, SingleBallComesToRestAtTheDemsRestTime) {
   EXPECT_LT(b.energy_budget_residual, 1e-3);  // measured 3.9e-4 E0
   EXPECT_NEAR(b.relaxed_height / kD, 1.0, 1e-3);
   EXPECT_LT(std::abs(b.mass_lost), 1e-10);
+}
+
+// Two bodies through their first flight (eps = 0.9, A/d = 2, d/4, adams, 60 d, to 0.15 s): they
+// fly apart at 1.55 m/s, so in the flight frame (which follows the centre of mass) the lower one
+// moves down through the grid and reaches its bottom face after about 0.015 s. The window
+// (EulerianModel::shift_window) shifts the fields by whole cells before it does: the centre of
+// mass then stays ballistic, the closed form z(t) = z1 + v1 (t - t1) - g (t - t1)^2/2 from the
+// first sample of the flight, and dZ/dt = V (the secant slope between samples against the mean
+// of their V, exact for a parabola). Without the window the bottom face stopped the lower body's
+// mass but not its momentum: dZ/dt - V = 0.387 m/s, and the Eq. 17 residual was 0.22 E0 by 0.12 s
+// (docs/bsr.md).
+TEST(CollisionalEulerian, TwoBodiesFlyApartWithABallisticCentreOfMass) {
+  BsrSettings s;
+  s.kernel = "collisional_eulerian";
+  s.discretisation = Discretisation::eulerian;
+  s.reconstruction = Reconstruction::first_order;
+  s.n_particles = 2;
+  s.nodes_per_particle = 4;
+  s.grid_height = 60.0 * kD;
+  s.cvode.method = Method::adams;
+  s.max_time = 0.15;
+  const Material m{sphere_mass(kD, 7850.0), kD, 0.9, 0.9, 1e-5};
+  const BsrResult b = run_bsr(s, m, core::HalfSine(30.0, 2.0 * kD));
+  const std::vector<BsrSample>& x = b.series;
+  std::size_t first = 0;
+  while (first < x.size() && x[first].time < 0.02) ++first;
+  ASSERT_LT(first + 100, x.size());
+  const BsrSample& a = x[first];
+  double ballistic = 0.0, mismatch = 0.0, speed = 0.0;
+  for (std::size_t i = first; i < x.size(); ++i) {
+    const double tau = x[i].time - a.time;
+    const double z = a.z_cm + a.v_cm * tau - 0.5 * s.gravity * tau * tau;
+    ballistic = std::max({ballistic, std::abs(x[i].z_cm - z) / kD,
+                          std::abs(x[i].v_cm - (a.v_cm - s.gravity * tau))});
+    if (i + 1 < x.size()) {  // a parabola's secant slope is the mean of its end slopes
+      const double dzdt = (x[i + 1].z_cm - x[i].z_cm) / (x[i + 1].time - x[i].time);
+      mismatch = std::max(mismatch, std::abs(dzdt - 0.5 * (x[i].v_cm + x[i + 1].v_cm)));
+    }
+  }
+  speed = a.v_cm;
+  std::printf(
+      "[collisional_eulerian] N = 2, d/4, flight from %.3f to %.3f s: z_cm, v_cm from the "
+      "ballistic closed form %.2e (d, m/s), |dZ/dt - V| %.2e m/s (V %.3f m/s), Eq. 17 residual "
+      "%.2e E0, mass lost %.1e\n",
+      a.time, x.back().time, ballistic, mismatch, speed, b.energy_budget_residual, b.mass_lost);
+  EXPECT_LT(ballistic, 1e-8);
+  EXPECT_LT(mismatch, 1e-8);
+  EXPECT_LT(b.energy_budget_residual, 1e-2);
+  EXPECT_LT(std::abs(b.mass_lost), 1e-12);
 }
 
 TEST(CollisionalEulerian, RegistryRefusesTheLagrangianGridAndTheMirror) {

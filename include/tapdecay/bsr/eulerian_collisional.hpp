@@ -234,6 +234,26 @@ class CollisionalEulerianColumn {
   }
   std::string last_failure() const { return failure_; }
 
+  // Moves every field by `cells` whole cells (up for cells > 0), the window's shift
+  // (EulerianModel::shift_window, docs/bsr.md, "The window"): a relabelling of the cells, so the
+  // bodies' lab positions, velocities, momenta and E are unchanged once the frame moves the other
+  // way by the same whole cells (centre(k) + X is the same sum). Material pushed past an edge
+  // (at most the vacuum tail, the window keeps h_b free at both ends) is added to the edge cell,
+  // so that the mass and the momentum stay exact.
+  void shift(std::vector<double>& y, long cells) const {
+    if (cells == 0) return;
+    std::vector<double> out(y.size(), 0.0);
+    const long last = static_cast<long>(n_) - 1;
+    for (std::size_t k = 0; k < n_; ++k) {
+      const auto to = static_cast<std::size_t>(std::clamp(static_cast<long>(k) + cells, 0L, last));
+      for (std::size_t p = 0; p < np_; ++p) {
+        out[at(to, p)] += y[at(k, p)];
+        out[at(to, p) + 1] += y[at(k, p) + 1];
+      }
+    }
+    y.swap(out);
+  }
+
   // The rigid-body re-projection (docs/bsr.md, "Keeping the smeared tail off the grid's bottom"):
   // the upwind flux adds about one dz^2 to a moving field's variance per cell it crosses, and the
   // smeared tail ahead of a body that lands again and again reaches the grid's bottom face, where

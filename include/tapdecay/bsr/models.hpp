@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <span>
 #include <sstream>
@@ -276,9 +277,10 @@ class EulerianModel {
   bool update_frame(BaseMotion b, std::vector<double>& y) const {
     const bool switched = switch_frame(b, y);
     if constexpr (requires { col_.reproject(y); }) {
+      const bool shifted = shift_window(y);
       const std::size_t c = col_.reproject(y);
       if (c > 0) boost(y, 0.0);  // the restart's round-off below zero (boost())
-      return c > 0 || switched;
+      return c > 0 || switched || shifted;
     }
     return switched;
   }
@@ -288,6 +290,7 @@ class EulerianModel {
   template <class BaseAt>
   double frame_step_limit(double t, double t_limit, std::span<const double> y,
                           const BaseAt& base_at) const {
+    if constexpr (multi_field) t_limit = std::min(t_limit, t + window_step_limit(y));
     if (!flight_.active) return t_limit;
     const double level = bottom(y) - wall_.support() - col_.cell_width();
     for (double tt = t; tt < t_limit; tt += 1e-4)
@@ -348,6 +351,46 @@ class EulerianModel {
     flight_.active = false;
     boost(y, f.velocity - b.velocity);
     return true;
+  }
+  // The window (docs/bsr.md, "The window"): the fields of a column that spreads in flight (its
+  // bodies fly apart at constant relative velocities, in any one frame) move through the grid,
+  // and dZ_p/dt = V_p holds only while no mass of field p reaches the grid's bottom face (which
+  // stops the mass, not the momentum) or leaves through its top. So when the lowest body comes
+  // within h_b of the bottom, or the highest within h_b of the top, every field is shifted by
+  // whole cells so that the free room is shared between both ends, and the frame moves down by
+  // the same cells (in flight its X, on the base the wall's height in the grid): an exact
+  // relabelling of the cells. Returns true when it shifted (CVODE must restart). A grid too small
+  // for the spread column loses mass through its top (the mass guard stops the run).
+  bool shift_window(std::vector<double>& y) const {
+    if constexpr (requires { col_.shift(y, 0L); }) {
+      const double dz = col_.cell_width(), room = wall_.support();
+      const double below = bottom(y) - room, above = col_.height() - room - top(y);
+      if (!(below < -0.5 * dz || above < -0.5 * dz)) return false;
+      const long cells = std::lround((above - below) / (2.0 * dz));
+      if (cells == 0) return false;
+      col_.shift(y, cells);
+      const double dx = static_cast<double>(cells) * dz;
+      if (flight_.active)
+        flight_.position -= dx;
+      else
+        wall_offset_ += dx;
+      return true;
+    }
+    return false;
+  }
+  // A step must end before a body reaches the edge of the window's room (shift_window() acts
+  // after each step): the time for the lowest (highest) body to move from where it is to one
+  // cell above the grid's bottom (below its top) at its velocity in the grid, s. A single body
+  // needs none (it rests in the flight frame, and the frame switches to flight two cells above
+  // the base), and gets none, so that its steps stay as they were.
+  double window_step_limit(std::span<const double> y) const {
+    const std::vector<double> v = col_.body_velocities(GridFrame(), y);
+    const double dz = col_.cell_width();
+    double t = std::numeric_limits<double>::infinity();
+    if (v.size() < 2) return t;  // one body: at rest in flight, caught by the base or in flight
+    if (v.front() < 0.0) t = std::min(t, std::max(bottom(y) - dz, dz) / -v.front());
+    if (v.back() > 0.0) t = std::min(t, std::max(col_.height() - dz - top(y), dz) / v.back());
+    return t;
   }
   static EulerianGrid grid(const BsrSettings& s, const Material& mat, const core::Waveform& tap) {
     EulerianGrid g;
