@@ -112,6 +112,7 @@ struct Cvode::Impl {
   VectorHandle abstol;
   VectorHandle constraints;
   VectorHandle scratch;  // interpolate()'s output
+  VectorHandle weights;  // the user preconditioner's error weights
   MatrixHandle matrix;
   LinSolHandle linsol;
   NonlinSolHandle nonlinsol;
@@ -217,6 +218,44 @@ struct Cvode::Impl {
     }
   }
 
+  // The user preconditioner (CvodeOptions::preconditioner); exceptions as in rhs_trampoline.
+  static int psetup_trampoline(sunrealtype t, N_Vector yv, N_Vector fy, sunbooleantype jok,
+                               sunbooleantype* jcur, sunrealtype gamma, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    try {
+      if (!self->weights) self->weights.reset(N_VClone(self->y.get()));
+      if (!self->weights || CVodeGetErrWeights(self->mem.get(), self->weights.get()) != CV_SUCCESS)
+        return -1;
+      sunrealtype h = 0.0;
+      CVodeGetCurrentStep(self->mem.get(), &h);
+      PreconditionerSetup call;
+      call.t = t, call.gamma = gamma, call.h = h, call.jok = jok != 0;
+      call.y = std::span<const double>(vec_data(yv), self->n);
+      call.fy = std::span<const double>(vec_data(fy), self->n);
+      call.ewt = std::span<const double>(vec_data(self->weights.get()), self->n);
+      bool recomputed = false;
+      const int r = self->opt.preconditioner->setup(call, recomputed);
+      *jcur = recomputed ? SUNTRUE : SUNFALSE;
+      return r;
+    } catch (...) {
+      self->rhs_exception = std::current_exception();
+      self->rhs_fatal = true;
+      return -1;
+    }
+  }
+  static int psolve_trampoline(sunrealtype, N_Vector, N_Vector, N_Vector r, N_Vector z, sunrealtype,
+                               sunrealtype, int, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    try {
+      return self->opt.preconditioner->solve(std::span<const double>(vec_data(r), self->n),
+                                             std::span<double>(vec_data(z), self->n));
+    } catch (...) {
+      self->rhs_exception = std::current_exception();
+      self->rhs_fatal = true;
+      return -1;
+    }
+  }
+
   static void error_handler(int error_code, const char* module, const char* function, char* msg,
                             void* user_data) {
     auto* self = static_cast<Impl*>(user_data);
@@ -255,8 +294,12 @@ struct Cvode::Impl {
       case Method::bdf_gmres:
         check(CVodeSetLinearSolver(m, linsol.get(), nullptr), "CVodeSetLinearSolver",
               FlagKind::cvls);
-        check(CVBandPrecInit(m, length(), opt.upper_band, opt.lower_band), "CVBandPrecInit",
-              FlagKind::cvls);
+        if (opt.preconditioner)
+          check(CVodeSetPreconditioner(m, &Impl::psetup_trampoline, &Impl::psolve_trampoline),
+                "CVodeSetPreconditioner", FlagKind::cvls);
+        else
+          check(CVBandPrecInit(m, length(), opt.upper_band, opt.lower_band), "CVBandPrecInit",
+                FlagKind::cvls);
         break;
       case Method::adams:
         check(CVodeSetNonlinearSolver(m, nonlinsol.get()), "CVodeSetNonlinearSolver");
@@ -527,7 +570,7 @@ CvodeStats Cvode::stats() const {
     s.check(CVodeGetNumLinRhsEvals(m, &st.rhs_evals_for_jacobian), "CVodeGetNumLinRhsEvals",
             FlagKind::cvls);
   }
-  if (s.opt.method == Method::bdf_gmres) {
+  if (s.opt.method == Method::bdf_gmres && !s.opt.preconditioner) {
     long nfe_bp = 0;
     s.check(CVBandPrecGetNumRhsEvals(m, &nfe_bp), "CVBandPrecGetNumRhsEvals", FlagKind::cvls);
     st.rhs_evals_for_jacobian += nfe_bp;

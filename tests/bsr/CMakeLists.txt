@@ -10,3 +10,4 @@ tapdecay_test(bsr_kernel_sum_density_test SOURCES test_kernel_sum_density.cpp LI
 tapdecay_test(bsr_eulerian_collisional_test SOURCES test_eulerian_collisional.cpp LIBS tapdecay_bsr tapdecay_dem LABEL physics)
 tapdecay_test(bsr_eulerian_collisional_protocol_test SOURCES test_eulerian_collisional_protocol.cpp LIBS tapdecay_bsr LABEL long TIMEOUT 1200)
 tapdecay_test(bsr_grid_eulerian_test SOURCES test_grid_eulerian.cpp LIBS tapdecay_bsr LABEL physics)
+tapdecay_test(bsr_grid_tap_test SOURCES test_grid_tap.cpp LIBS tapdecay_bsr LABEL physics)

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "lateral_sum.hpp"
 #include "tapdecay/bsr/eulerian_impl.hpp"
 #include "tapdecay/bsr/grid/eulerian_grid.hpp"
 #include "tapdecay/bsr/kernels.hpp"
@@ -155,48 +156,6 @@ TEST(GridEulerian, RightHandSideConservesMassAndPositivity) {
   check(box(3, {8, 9, 14}, kD / 3.5, {{{L::periodic, L::periodic}, {L::wall, L::wall}}}));
 }
 
-// The 1D kernel whose equations a laterally uniform 2D/3D state obeys: the z force of the radial
-// 2D/3D kernel summed over the lateral cell offsets of the grid, times the lateral cell area,
-//   Theta_1(s, w) = h_x (h_y) sum_q Theta_z((q h_lat, s), (0, w)),  phi_1 likewise,
-// computed here pair by pair from RadialPairKernel (not by the FFT).
-struct LateralSum {
-  static constexpr KernelKind kind = KernelKind::pair;
-  RadialPairKernel<Smooth> k;
-  CellGrid g;
-  std::array<long, 3> reach;
-  LateralSum(const Smooth& s, const CellGrid& grid)
-      : k(s), g(grid), reach(kernel_reach(grid, s.capabilities().radius)) {}
-  Capabilities capabilities() const { return {kind, k.radius(), false, true, k.dissipative()}; }
-  template <class F>
-  double lateral(double s, const F& f) const {
-    const int z = g.dim - 1;
-    const long ky = g.dim == 3 ? reach[1] : 0;
-    double t = 0.0;
-    for (long q0 = -reach[0]; q0 <= reach[0]; ++q0)
-      for (long q1 = -ky; q1 <= ky; ++q1) {
-        Vec v{static_cast<double>(q0) * g.spacing[0], 0.0, 0.0};
-        if (g.dim == 3) v[1] = static_cast<double>(q1) * g.spacing[1];
-        v[z] = s;
-        t += f(v);
-      }
-    return t * g.cell_volume() / g.spacing[z];
-  }
-  double theta(double s, double w, double = 0.0, double = 0.0) const {
-    const int z = g.dim - 1;
-    return lateral(s, [&](const Vec& v) {
-      Vec wv{0.0, 0.0, 0.0};
-      wv[z] = w;
-      return k.theta(v, wv)[z];
-    });
-  }
-  double theta_viscous(double s, double w, double = 0.0, double = 0.0) const {
-    return theta(s, w) - theta(s, 0.0);
-  }
-  double pair_potential(double s) const {
-    return lateral(s, [&](const Vec& v) { return k.potential(v); });
-  }
-};
-
 // A laterally uniform column in the base's support, struck (the grid accelerating with the base):
 // the 2D/3D right-hand side (FFT kernel sum, fluxes per axis, the base per column) against the 1D
 // Eulerian grid's with LateralSum (pair by pair): d rho/dt and d q_z/dt cell by cell, d q_x/dt
@@ -216,7 +175,8 @@ void expect_matches_1d(EulerianBoxGrid g) {
   EulerianGrid g1{
       nz,    static_cast<double>(nz) * hz, Reconstruction::first_order, g.vacuum_density,
       false, BaseTreatment::wall_kernel};
-  const EulerianColumn<LateralSum> col(LateralSum(smooth(), b.cell_grid()), wall, g1, kG);
+  const EulerianColumn<LateralSum<Smooth>> col(LateralSum<Smooth>(smooth(), b.cell_grid()), wall,
+                                               g1, kG);
   std::vector<double> y1(col.size(), 0.0);
   for (std::size_t k = 0; k < nz; ++k) {
     y1[2 * k] = y[nv * k];

@@ -3,7 +3,8 @@
 //   bdf_band   CV_BDF, Newton, SUNBandMatrix(n, mu, ml) + SUNLinSol_Band, CVODE's internal banded
 //              difference-quotient Jacobian (no user Jacobian);
 //   bdf_gmres  CV_BDF, Newton, SUNLinSol_SPGMR with left preconditioning by CVODE's band
-//              preconditioner CVBandPrecInit(mem, n, mu, ml) (difference quotients as well);
+//              preconditioner CVBandPrecInit(mem, n, mu, ml) (difference quotients as well), or
+//              by a user preconditioner (CvodeOptions::preconditioner, CVodeSetPreconditioner);
 //   adams      CV_ADAMS with the fixed-point nonlinear solver (SUNNonlinSol_FixedPoint, no Anderson
 //              acceleration), no linear solver: for non-stiff phases.
 // A fourth value of the same choice (bsr.method), verlet, is not CVODE's: the continuum engine's
@@ -38,6 +39,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -48,6 +50,23 @@
 namespace tapdecay::bsr {
 
 enum class Method { bdf_band, bdf_gmres, adams, verlet };
+
+// What CVODE hands a user preconditioner's set-up (CVLsPrecSetupFn): P ~ I - gamma J at (t, y),
+// fy = f(t, y), the current step h and CVODE's error weights (for difference-quotient increments);
+// jok: the Jacobian saved at an earlier set-up may be reused.
+struct PreconditionerSetup {
+  double t = 0.0, gamma = 0.0, h = 0.0;
+  std::span<const double> y, fy, ewt;
+  bool jok = false;
+};
+
+// A user preconditioner for bdf_gmres (left preconditioning), replacing CVODE's band
+// preconditioner: setup() builds P and sets jcur when it recomputed the Jacobian; solve() writes
+// z = P^-1 r. Both return 0, > 0 (recoverable: CVODE retries) or < 0 (fatal).
+struct UserPreconditioner {
+  std::function<int(const PreconditionerSetup&, bool& jcur)> setup;
+  std::function<int(std::span<const double> r, std::span<double> z)> solve;
+};
 
 // "bdf_band", "bdf_gmres", "adams", "verlet"; anything else throws std::invalid_argument.
 Method parse_method(std::string_view name);
@@ -76,6 +95,8 @@ struct CvodeOptions {
   // and advance() then stop at the first zero crossing of any of them (at_root()).
   int root_count = 0;
   std::function<void(double t, std::span<const double> y, std::span<double> g)> roots;
+  // bdf_gmres only: a user preconditioner instead of CVODE's band one (the bands are then unused).
+  std::optional<UserPreconditioner> preconditioner;
 };
 
 // Counters since the last initialize() (CVODE resets them on CVodeReInit). Fields that do not apply

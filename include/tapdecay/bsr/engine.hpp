@@ -78,7 +78,7 @@ class BsrEngine {
             if (cv_) cv_->set_rhs_failure_reason(model_.last_failure());
             return rc;
           }
-          for (std::size_t i = 1; i < n; i += 2) yd[i] -= c_relax * yy[i];
+          for_each_momentum(n, [&](std::size_t i) { yd[i] -= c_relax * yy[i]; });
           return 0;
         },
         relax_opt);
@@ -101,7 +101,7 @@ class BsrEngine {
   void relax_end(core::TapResult& r) {
     relax_stats_ = cv_->stats();
     cv_.reset();
-    for (std::size_t i = 1; i < y_.size(); i += 2) y_[i] = 0.0;
+    for_each_momentum(y_.size(), [&](std::size_t i) { y_[i] = 0.0; });
     rest_ = model_.energies(rest_base_, y_);
     r.rest_energy = rest_.total();
     r.relaxed_height = model_.height(y_);
@@ -295,6 +295,19 @@ class BsrEngine {
     st.steps = v[0], st.rhs_evals = v[1], st.jac_evals = v[2];
     st.nonlinear_iters = v[3], st.linear_iters = v[4], st.error_test_fails = v[5];
     return st;
+  }
+  // The momentum (velocity) components of the state: every other one from 1 on the 1D grids; a
+  // model with components() unknowns per cell (the 2D/3D grid: rho and 1 + D - 1 momenta) has
+  // them at every offset but 0.
+  template <class F>
+  void for_each_momentum(std::size_t n, const F& f) const {
+    if constexpr (requires { model_.components(); }) {
+      const std::size_t nv = model_.components();
+      for (std::size_t i = 0; i < n; ++i)
+        if (i % nv != 0) f(i);
+    } else {
+      for (std::size_t i = 1; i < n; i += 2) f(i);
+    }
   }
   // The base during the tap (segment 0) and after it (segment 1); at the tap's end both are valid.
   BaseMotion base_in(int segment, double t) const {
