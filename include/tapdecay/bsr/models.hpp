@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <span>
 #include <sstream>
 #include <string>
@@ -180,6 +181,91 @@ inline double automatic_grid_height(const BsrSettings& s, const Material& mat,
          4.0 * mat.diameter;
 }
 
+// The Eulerian grid's frame (docs/bsr.md, "The Eulerian grid in flight"), shared by the 1D column
+// (EulerianModel) and the 2D/3D box (grid/box_model.hpp): the grid moves with the base, the wall at
+// a fixed height in it, or, once the column's lowest material is more than two cells above the
+// base's support and moving away from it, it follows the column's free fall (X(t) ballistic from
+// the column's centre-of-mass velocity), so that the flying column is at rest in it and the upwind
+// fluxes do not smear it; when the material comes back within one cell of the support, the grid
+// moves with the base again, the wall at the height in the grid where the flight left it.
+// Positions stay continuous; only the frame's velocity jumps (a Galilean boost of the momenta,
+// which the model applies). The protocol runs one model once, in time order, so the models hold
+// this state mutable behind their const interface.
+class FlightFrame {
+ public:
+  FlightFrame(double gravity, bool follow) : g_(gravity), follow_(follow) {}
+  bool active() const { return flight_.active; }
+  // The grid's motion at b.time.
+  GridFrame at(BaseMotion b) const {
+    if (!flight_.active)
+      return {b.position - wall_offset_, b.velocity, b.acceleration, wall_offset_, 0.0};
+    const double tau = b.time - flight_.start;
+    const double x = flight_.position + flight_.velocity * tau - 0.5 * g_ * tau * tau;
+    const double v = flight_.velocity - g_ * tau;
+    return {x, v, -g_, b.position - x, b.velocity - v};
+  }
+  // The switches, at base state b: `lowest` is the column's lowest material in the grid (m),
+  // `support` the base's support (m), dz the cell width; mean_velocity() the column's mean velocity
+  // relative to the base (m/s; asked for only on the base). Returns the velocity dv by which the
+  // new frame is slower than the old one (the model boosts the momenta by it), or nothing.
+  template <class MeanVelocity>
+  std::optional<double> update(BaseMotion b, double lowest, double support, double dz,
+                               const MeanVelocity& mean_velocity) {
+    if (!follow_) return std::nullopt;
+    const GridFrame f = at(b);
+    const double gap = lowest - f.wall - support;
+    if (!flight_.active) {
+      const double v = mean_velocity();
+      if (!(gap > 2.0 * dz && v > 0.0)) return std::nullopt;
+      flight_ = {true, b.time, f.position, f.velocity + v};
+      return f.velocity - flight_.velocity;
+    }
+    if (gap > dz) return std::nullopt;
+    wall_offset_ = f.wall;
+    flight_.active = false;
+    return f.velocity - b.velocity;
+  }
+  // In flight the column is at rest in the grid and CVODE's steps grow long: a step must end
+  // before the base, moving in the grid, reaches `level` (the lowest material less the support and
+  // a cell; scanned in steps of 1e-4 s, the switch back then happens in update()).
+  template <class BaseAt>
+  double step_limit(double t, double t_limit, double level, const BaseAt& base_at) const {
+    for (double tt = t; tt < t_limit; tt += 1e-4)
+      if (at(base_at(tt)).wall >= level) return std::max(tt, t + 1e-9);
+    return t_limit;
+  }
+  // The cells relabelled by dx (m) upwards (the window of a spreading column): the frame moves
+  // down by as much.
+  void shift(double dx) {
+    if (flight_.active)
+      flight_.position -= dx;
+    else
+      wall_offset_ += dx;
+  }
+  // The frame's state, for a checkpoint (core/snapshot.hpp).
+  void save(core::Snapshot& s) const {
+    s.put("model.flight_active", flight_.active);
+    s.put("model.frame",
+          std::vector<double>{flight_.start, flight_.position, flight_.velocity, wall_offset_});
+  }
+  void restore(const core::Snapshot& s) {
+    std::vector<double> f;
+    s.get("model.flight_active", flight_.active), s.get("model.frame", f);
+    if (f.size() != 4) throw InputError({"checkpoint: the Eulerian frame has the wrong size"});
+    flight_.start = f[0], flight_.position = f[1], flight_.velocity = f[2], wall_offset_ = f[3];
+  }
+
+ private:
+  struct Flight {
+    bool active = false;
+    double start = 0.0, position = 0.0, velocity = 0.0;  // t0, X(t0), V(t0)
+  };
+  double g_;
+  bool follow_;
+  Flight flight_;
+  double wall_offset_ = 0.0;  // the wall's height in the grid while on the base, m
+};
+
 // The Eulerian finite-volume discretisation in the protocol's terms.
 template <class K>
 class EulerianModel {
@@ -199,9 +285,8 @@ class EulerianModel {
         mass_(mat.mass * s.n_particles),
         rho_c_(onset_density(kernel, mat)),
         length_(s.n_particles * mat.diameter),
-        g_(s.gravity) {
+        frame_(s.gravity, s.follow_flight && s.base != BaseTreatment::mirror) {
     mirror_ = s.base == BaseTreatment::mirror;
-    follow_flight_ = s.follow_flight && !mirror_;
     reach_ = kernel.capabilities().radius;
     const double top =
         (mirror_ ? 0.0 : wall_.support()) + length_ * lattice_factor(kernel, col_.cell_width());
@@ -256,21 +341,15 @@ class EulerianModel {
   // that moves with the base shift: u' = u - v_b with u continuous. A grid in flight does not
   // follow the base.
   void change_frame(std::vector<double>& y, BaseMotion from, BaseMotion to) const {
-    if (flight_.active) return;
+    if (frame_.active()) return;
     boost(y, from.velocity - to.velocity);
   }
   bool on_base(BaseMotion b, std::span<const double> y) const {
     if (mirror_) return bottom(y) < 0.5 * reach_;
     return bottom(y) - frame(b).wall < wall_.support();
   }
-  // The flight frame (docs/bsr.md, "The Eulerian grid in flight"): once the column's lowest
-  // material is more than two cells above the base's support and moving away from it, the grid
-  // follows the column's free fall (X(t) ballistic from the column's centre-of-mass velocity),
-  // so that the flying column is at rest in it and the upwind fluxes do not smear it; when it
-  // comes back within one cell of the support, the grid moves with the base again, the wall at
-  // the height in the grid where the flight left it (at rest in the grid during every contact, so
-  // the base's work stays consistent with its energy). Positions stay continuous; only the
-  // frame's velocity jumps (a Galilean boost of the momenta). Returns true when the frame
+  // The flight frame (FlightFrame above; the wall at rest in the grid during every contact, so
+  // the base's work stays consistent with its energy). Returns true when the frame
   // changed or a field was re-projected (CVODE must restart): a column of rigid fields
   // (collisional_eulerian) re-projects the fields the upwind flux has smeared
   // (eulerian_collisional.hpp, reproject()).
@@ -284,33 +363,21 @@ class EulerianModel {
     }
     return switched;
   }
-  // In flight, the column is at rest in the grid and CVODE's steps grow long: a step must end
-  // before the base, moving in the grid, comes within a cell of the support (scanned in steps of
-  // 1e-4 s; update_frame() then switches back).
+  // In flight, a step ends before the base comes within a cell of the support
+  // (FlightFrame::step_limit); a spreading column's step also before a body reaches the window's
+  // edge (window_step_limit).
   template <class BaseAt>
   double frame_step_limit(double t, double t_limit, std::span<const double> y,
                           const BaseAt& base_at) const {
     if constexpr (multi_field) t_limit = std::min(t_limit, t + window_step_limit(y));
-    if (!flight_.active) return t_limit;
-    const double level = bottom(y) - wall_.support() - col_.cell_width();
-    for (double tt = t; tt < t_limit; tt += 1e-4)
-      if (frame(base_at(tt)).wall >= level) return std::max(tt, t + 1e-9);
-    return t_limit;
+    if (!frame_.active()) return t_limit;
+    return frame_.step_limit(t, t_limit, bottom(y) - wall_.support() - col_.cell_width(), base_at);
   }
   // The lab height of the grid's z = 0, m.
   double grid_position(BaseMotion b) const { return frame(b).position; }
   // The frame's state, for a checkpoint (core/snapshot.hpp).
-  void save(core::Snapshot& s) const {
-    s.put("model.flight_active", flight_.active);
-    s.put("model.frame",
-          std::vector<double>{flight_.start, flight_.position, flight_.velocity, wall_offset_});
-  }
-  void restore(const core::Snapshot& s) {
-    std::vector<double> f;
-    s.get("model.flight_active", flight_.active), s.get("model.frame", f);
-    if (f.size() != 4) throw InputError({"checkpoint: the Eulerian frame has the wrong size"});
-    flight_.start = f[0], flight_.position = f[1], flight_.velocity = f[2], wall_offset_ = f[3];
-  }
+  void save(core::Snapshot& s) const { frame_.save(s); }
+  void restore(const core::Snapshot& s) { frame_.restore(s); }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   // Mass leaves only through the grid's top; the fraction that has.
   double mass_lost(std::span<const double> y) const { return 1.0 - col_.total_mass(y) / mass_; }
@@ -336,21 +403,11 @@ class EulerianModel {
  private:
   // The flight frame's switches (update_frame above).
   bool switch_frame(BaseMotion b, std::vector<double>& y) const {
-    if (!follow_flight_) return false;
-    const GridFrame f = frame(b);
-    const double gap = bottom(y) - f.wall - wall_.support(), dz = col_.cell_width();
-    if (!flight_.active) {
-      const double v = col_.momentum(y) / col_.total_mass(y);  // relative to the base
-      if (!(gap > 2.0 * dz && v > 0.0)) return false;
-      flight_ = {true, b.time, f.position, f.velocity + v};
-      boost(y, f.velocity - flight_.velocity);
-      return true;
-    }
-    if (gap > dz) return false;
-    wall_offset_ = f.wall;
-    flight_.active = false;
-    boost(y, f.velocity - b.velocity);
-    return true;
+    const auto dv = frame_.update(b, bottom(y), wall_.support(), col_.cell_width(), [&] {
+      return col_.momentum(y) / col_.total_mass(y);  // relative to the base
+    });
+    if (dv) boost(y, *dv);
+    return dv.has_value();
   }
   // The window (docs/bsr.md, "The window"): the fields of a column that spreads in flight (its
   // bodies fly apart at constant relative velocities, in any one frame) move through the grid,
@@ -369,11 +426,7 @@ class EulerianModel {
       const long cells = std::lround((above - below) / (2.0 * dz));
       if (cells == 0) return false;
       col_.shift(y, cells);
-      const double dx = static_cast<double>(cells) * dz;
-      if (flight_.active)
-        flight_.position -= dx;
-      else
-        wall_offset_ += dx;
+      frame_.shift(static_cast<double>(cells) * dz);
       return true;
     }
     return false;
@@ -427,15 +480,8 @@ class EulerianModel {
     }
     return 0.0;
   }
-  // The grid's motion at b.time: with the base (the wall at wall_offset_ in the grid) or in flight.
-  GridFrame frame(BaseMotion b) const {
-    if (!flight_.active)
-      return {b.position - wall_offset_, b.velocity, b.acceleration, wall_offset_, 0.0};
-    const double tau = b.time - flight_.start;
-    const double x = flight_.position + flight_.velocity * tau - 0.5 * g_ * tau * tau;
-    const double v = flight_.velocity - g_ * tau;
-    return {x, v, -g_, b.position - x, b.velocity - v};
-  }
+  // The grid's motion at b.time (FlightFrame).
+  GridFrame frame(BaseMotion b) const { return frame_.at(b); }
   // The momenta in a grid whose velocity is lower by dv. CVODE restarts from this state, and
   // CVodeInit refuses an initial state outside the constraints rho >= 0: where its projection left
   // round-off below zero (values like -5e-140 kg/m, eulerian.hpp), those cells are set to 0, the
@@ -454,17 +500,11 @@ class EulerianModel {
     if constexpr (multi_field) return col_.density(y, k);
     return y[2 * k];
   }
-  struct Flight {
-    bool active = false;
-    double start = 0.0, position = 0.0, velocity = 0.0;  // t0, X(t0), V(t0)
-  };
   typename EulerianColumnOf<K>::type col_;
   WallKernel wall_;
-  double mass_, rho_c_, length_, g_, fill_ = 0.0, reach_ = 0.0;
-  bool mirror_ = false, follow_flight_ = false;
-  // The frame's state: the protocol runs one model once, in time order.
-  mutable Flight flight_;
-  mutable double wall_offset_ = 0.0;
+  double mass_, rho_c_, length_, fill_ = 0.0, reach_ = 0.0;
+  bool mirror_ = false;
+  mutable FlightFrame frame_;
 };
 
 inline std::string mass_lost_message(const char* phase, double t, double lost, double top) {

@@ -44,14 +44,15 @@ class EulerianBoxModel {
                    const core::Waveform& tap, const BoxGeometry& geo)
       : wall_(make_wall_kernel(mat, s.wall_overrides)),
         box_(kernel, wall_, side_wall(geo, wall_), grid(s, mat, tap, geo), s.gravity),
-        g_(s.gravity),
-        follow_flight_(s.follow_flight) {
+        frame_(s.gravity, s.follow_flight) {
     if (s.reconstruction != Reconstruction::first_order)
-      throw InputError({"bsr.reconstruction: the 2D/3D Eulerian grid is first order (allowed: "
-                        "first_order)"});
+      throw InputError(
+          {"bsr.reconstruction: the 2D/3D Eulerian grid is first order (allowed: "
+           "first_order)"});
     if (s.base != BaseTreatment::wall_kernel)
-      throw InputError({"bsr.base: the 2D/3D Eulerian grid has the wall-kernel base only "
-                        "(allowed: wall_kernel)"});
+      throw InputError(
+          {"bsr.base: the 2D/3D Eulerian grid has the wall-kernel base only "
+           "(allowed: wall_kernel)"});
     fill_ = fill_density(mat, geo);
     const double top = wall_.support() + s.n_particles * mat.diameter;
     if (top + tap.max_position() >= box_.height())
@@ -109,51 +110,29 @@ class EulerianBoxModel {
     return box_.momentum(y, z()) / box_.total_mass(y) + frame(b).velocity;
   }
   void change_frame(std::vector<double>& y, BaseMotion from, BaseMotion to) const {
-    if (flight_.active) return;
+    if (frame_.active()) return;
     boost(y, from.velocity - to.velocity);
   }
   bool on_base(BaseMotion b, std::span<const double> y) const {
     return bottom(y) - frame(b).wall < wall_.support();
   }
-  // EulerianModel's flight frame (models.hpp), on the box's lowest material over all columns.
+  // The flight frame (FlightFrame, models.hpp), on the box's lowest material over all columns.
   bool update_frame(BaseMotion b, std::vector<double>& y) const {
-    if (!follow_flight_) return false;
-    const GridFrame f = frame(b);
-    const double gap = bottom(y) - f.wall - wall_.support(), dz = cell_width();
-    if (!flight_.active) {
-      const double v = box_.momentum(y, z()) / box_.total_mass(y);  // relative to the base
-      if (!(gap > 2.0 * dz && v > 0.0)) return false;
-      flight_ = {true, b.time, f.position, f.velocity + v};
-      boost(y, f.velocity - flight_.velocity);
-      return true;
-    }
-    if (gap > dz) return false;
-    wall_offset_ = f.wall;
-    flight_.active = false;
-    boost(y, f.velocity - b.velocity);
-    return true;
+    const auto dv = frame_.update(b, bottom(y), wall_.support(), cell_width(), [&] {
+      return box_.momentum(y, z()) / box_.total_mass(y);  // relative to the base
+    });
+    if (dv) boost(y, *dv);
+    return dv.has_value();
   }
   template <class BaseAt>
   double frame_step_limit(double t, double t_limit, std::span<const double> y,
                           const BaseAt& base_at) const {
-    if (!flight_.active) return t_limit;
-    const double level = bottom(y) - wall_.support() - cell_width();
-    for (double tt = t; tt < t_limit; tt += 1e-4)
-      if (frame(base_at(tt)).wall >= level) return std::max(tt, t + 1e-9);
-    return t_limit;
+    if (!frame_.active()) return t_limit;
+    return frame_.step_limit(t, t_limit, bottom(y) - wall_.support() - cell_width(), base_at);
   }
   double grid_position(BaseMotion b) const { return frame(b).position; }
-  void save(core::Snapshot& s) const {
-    s.put("model.flight_active", flight_.active);
-    s.put("model.frame",
-          std::vector<double>{flight_.start, flight_.position, flight_.velocity, wall_offset_});
-  }
-  void restore(const core::Snapshot& s) {
-    std::vector<double> f;
-    s.get("model.flight_active", flight_.active), s.get("model.frame", f);
-    if (f.size() != 4) throw InputError({"checkpoint: the Eulerian frame has the wrong size"});
-    flight_.start = f[0], flight_.position = f[1], flight_.velocity = f[2], wall_offset_ = f[3];
-  }
+  void save(core::Snapshot& s) const { frame_.save(s); }
+  void restore(const core::Snapshot& s) { frame_.restore(s); }
   double height(std::span<const double> y) const { return top(y) - bottom(y); }
   double mass_lost(std::span<const double> y) const { return 1.0 - box_.total_mass(y) / mass_; }
   double power(BaseMotion b, std::span<const double> y) const { return box_.power(frame(b), y); }
@@ -248,14 +227,7 @@ class EulerianBoxModel {
       }
     return highest;
   }
-  GridFrame frame(BaseMotion b) const {
-    if (!flight_.active)
-      return {b.position - wall_offset_, b.velocity, b.acceleration, wall_offset_, 0.0};
-    const double tau = b.time - flight_.start;
-    const double x = flight_.position + flight_.velocity * tau - 0.5 * g_ * tau * tau;
-    const double v = flight_.velocity - g_ * tau;
-    return {x, v, -g_, b.position - x, b.velocity - v};
-  }
+  GridFrame frame(BaseMotion b) const { return frame_.at(b); }
   // EulerianModel's boost (models.hpp): the z momenta in a grid slower by dv, round-off below
   // zero set to zero.
   void boost(std::vector<double>& y, double dv) const {
@@ -267,17 +239,11 @@ class EulerianBoxModel {
       y[nv * c + 1 + z()] += y[nv * c] * dv;
     }
   }
-  struct Flight {
-    bool active = false;
-    double start = 0.0, position = 0.0, velocity = 0.0;
-  };
   WallKernel wall_;
   mutable EulerianBox<K> box_;  // its right-hand side keeps work arrays and counters
-  double g_, fill_ = 0.0, mass_ = 0.0;
+  double fill_ = 0.0, mass_ = 0.0;
   int layers_ = 1;
-  bool follow_flight_ = true;
-  mutable Flight flight_;
-  mutable double wall_offset_ = 0.0;
+  mutable FlightFrame frame_;
 };
 
 // Any protocol model with BDF + GMRES and the column preconditioner (column_preconditioner.hpp):
