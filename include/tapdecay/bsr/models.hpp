@@ -204,16 +204,17 @@ class FlightFrame {
     const double v = flight_.velocity - g_ * tau;
     return {x, v, -g_, b.position - x, b.velocity - v};
   }
-  // The switches, at base state b: `lowest` is the column's lowest material in the grid (m),
+  // The switches, at base state b: lowest() is the column's lowest material in the grid (m),
   // `support` the base's support (m), dz the cell width; mean_velocity() the column's mean velocity
   // relative to the base (m/s; asked for only on the base). Returns the velocity dv by which the
   // new frame is slower than the old one (the model boosts the momenta by it), or nothing.
-  template <class MeanVelocity>
-  std::optional<double> update(BaseMotion b, double lowest, double support, double dz,
+  // Both are asked for only when the frame follows flights.
+  template <class Lowest, class MeanVelocity>
+  std::optional<double> update(BaseMotion b, const Lowest& lowest, double support, double dz,
                                const MeanVelocity& mean_velocity) {
     if (!follow_) return std::nullopt;
     const GridFrame f = at(b);
-    const double gap = lowest - f.wall - support;
+    const double gap = lowest() - f.wall - support;
     if (!flight_.active) {
       const double v = mean_velocity();
       if (!(gap > 2.0 * dz && v > 0.0)) return std::nullopt;
@@ -403,9 +404,9 @@ class EulerianModel {
  private:
   // The flight frame's switches (update_frame above).
   bool switch_frame(BaseMotion b, std::vector<double>& y) const {
-    const auto dv = frame_.update(b, bottom(y), wall_.support(), col_.cell_width(), [&] {
-      return col_.momentum(y) / col_.total_mass(y);  // relative to the base
-    });
+    const auto dv = frame_.update(
+        b, [&] { return bottom(y); }, wall_.support(), col_.cell_width(),
+        [&] { return col_.momentum(y) / col_.total_mass(y); });  // relative to the base
     if (dv) boost(y, *dv);
     return dv.has_value();
   }

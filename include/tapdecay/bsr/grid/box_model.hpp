@@ -118,9 +118,9 @@ class EulerianBoxModel {
   }
   // The flight frame (FlightFrame, models.hpp), on the box's lowest material over all columns.
   bool update_frame(BaseMotion b, std::vector<double>& y) const {
-    const auto dv = frame_.update(b, bottom(y), wall_.support(), cell_width(), [&] {
-      return box_.momentum(y, z()) / box_.total_mass(y);  // relative to the base
-    });
+    const auto dv = frame_.update(
+        b, [&] { return bottom(y); }, wall_.support(), cell_width(),
+        [&] { return box_.momentum(y, z()) / box_.total_mass(y); });  // relative to the base
     if (dv) boost(y, *dv);
     return dv.has_value();
   }
